@@ -1,0 +1,64 @@
+"""Completes the modelDescription that pythonfmu writes (fmi-pitfalls items 2-3):
+UnitDefinitions, unit/displayUnit/min/max on Real variables and
+ModelStructure/InitialUnknowns. Works on the ElementTree of ``Fmi2Slave.to_xml``.
+"""
+from __future__ import annotations
+
+from xml.etree.ElementTree import Element, SubElement
+
+from .units import UNITS
+from .variables import VariableSpec
+
+
+def _unit_definitions(used: set[str]) -> Element:
+    node = Element("UnitDefinitions")
+    for name in sorted(used):
+        exponents, factor, displays = UNITS[name]
+        unit = SubElement(node, "Unit", {"name": name})
+        base = {k: str(v) for k, v in exponents.items()}
+        if factor != 1.0:
+            base["factor"] = repr(factor)
+        SubElement(unit, "BaseUnit", base)
+        for display, display_factor in displays.items():
+            SubElement(unit, "DisplayUnit", {"name": display, "factor": repr(display_factor)})
+    return node
+
+
+def complete(root: Element, specs: list[VariableSpec]) -> Element:
+    """Add units, ranges and InitialUnknowns to a pythonfmu modelDescription tree."""
+    by_name = {s.name: s for s in specs}
+    variables = root.find("ModelVariables")
+    used_units = set()
+    initial_unknowns = []
+    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+        spec = by_name.get(sv.get("name"))
+        if spec is None:
+            continue
+        if spec.kind in ("output", "calculated"):
+            initial_unknowns.append(index)
+            if spec.kind == "calculated":
+                sv.set("initial", "calculated")
+        typed = sv.find("Real")
+        if typed is not None:
+            if spec.unit:
+                typed.set("unit", spec.unit)
+                used_units.add(spec.unit)
+                if spec.display_unit:
+                    typed.set("displayUnit", spec.display_unit)
+            if spec.min is not None:
+                typed.set("min", repr(float(spec.min)))
+            if spec.max is not None:
+                typed.set("max", repr(float(spec.max)))
+        if spec.kind == "calculated":
+            typed = sv[0]
+            typed.attrib.pop("start", None)  # initial="calculated" forbids a start value
+    if used_units:
+        children = list(root)
+        position = children.index(root.find("CoSimulation")) + 1
+        root.insert(position, _unit_definitions(used_units))
+    structure = root.find("ModelStructure")
+    if initial_unknowns:
+        node = SubElement(structure, "InitialUnknowns")
+        for index in initial_unknowns:
+            SubElement(node, "Unknown", {"index": str(index)})
+    return root

@@ -1,0 +1,222 @@
+"""``ModelSlave``: one pythonfmu slave that wraps any pure model of ``components.models``.
+
+A per-FMU slave only names its model class and its metadata; everything FMI lives
+here, once:
+
+* variables generated from the model's ``VARIABLES`` table, with units, ranges and
+  InitialUnknowns completed in the modelDescription (``model_description.py``);
+* values are checked when they are set: a refused parameter or input is not applied
+  and is logged with status fmi2Error naming the variable and the value; the status
+  shim (fmi_shim/status_shim.c) makes that call return fmi2Error;
+* no Python exception ever leaves a slave method (pythonfmu would turn it into
+  fmi2Fatal and free the instance, fmi-pitfalls item 5): it is logged with its
+  traceback as an error and the call reports failure;
+* every log message has '%' escaped (pythonfmu passes messages as printf formats);
+* outputs are computed in exit_initialization_mode (valid before the first step);
+* the FMU state holds the variables *and* the model's internal state, as JSON.
+"""
+from __future__ import annotations
+
+import math
+import traceback
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+from ..models.errors import ParameterError
+from . import model_description
+from .variables import normalise
+
+_TYPES = {"real": Real, "integer": Integer, "string": String, "boolean": Boolean}
+_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+              "output": Fmi2Causality.output, "calculated": Fmi2Causality.calculatedParameter}
+_VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
+                "continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete}
+_DEFAULTS = {"real": math.nan, "integer": 0, "string": "", "boolean": False}
+
+
+def escape_percent(text: str) -> str:
+    """pythonfmu hands messages to the host as printf formats: '%' must be '%%'."""
+    return text.replace("%", "%%")
+
+
+class ModelSlave(Fmi2Slave):
+    """Base of every FMU of this project. Subclasses set ``model_class``."""
+
+    model_class = None  # the pure model this FMU wraps
+    author = "NFAD course-keeping toolkit developers"
+    license = "MIT"
+    version = "0.1.0"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1000.0, step_size=0.1)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.model = self.model_class()
+        self.specs = normalise(self.model.VARIABLES, self.model_class.__name__)
+        self._spec_by_name = {s.name: s for s in self.specs}
+        self._phase = "instantiated"  # -> "initialization" -> "stepping" | "failed"
+        self._start_time = 0.0
+        for spec in self.specs:
+            self.register_variable(self._variable(spec))
+
+    # ------------------------------------------------------------------ variables
+    def _variable(self, spec):
+        kwargs = dict(causality=_CAUSALITY[spec.kind], description=spec.description,
+                      variability=_VARIABILITY[spec.fmi_variability],
+                      getter=lambda name=spec.name: getattr(self.model, name))
+        if spec.kind in ("parameter", "input"):
+            kwargs["setter"] = lambda value, s=spec: self._set(s, value)
+        return _TYPES[spec.type](spec.name, **kwargs)
+
+    def _set(self, spec, raw) -> None:
+        try:
+            value = spec.coerce(raw)
+        except (TypeError, ValueError):
+            self._refuse(spec.name, raw, f"is not a valid {spec.type}")
+            return
+        reason = spec.check(value)
+        if reason:
+            self._refuse(spec.name, value, reason)
+            return
+        if spec.kind == "parameter":
+            if self._phase in ("stepping", "failed") and spec.variability == "fixed":
+                self._refuse(spec.name, value, "is a fixed parameter: it can only be set before "
+                                               "initialization ends")
+                return
+            previous = getattr(self.model, spec.name)
+            setattr(self.model, spec.name, value)
+            error = self._validation_error()
+            if error is not None and (error.name == spec.name or self._phase == "stepping"):
+                setattr(self.model, spec.name, previous)
+                self._validation_error()  # restore the derived quantities
+                self._refuse(error.name, error.value, error.reason)
+                return
+            if self._phase == "stepping" and hasattr(self.model, "on_parameters_changed"):
+                self.model.on_parameters_changed()
+        else:
+            setattr(self.model, spec.name, value)
+            if self._phase == "stepping" and hasattr(self.model, "refresh_outputs"):
+                self.model.refresh_outputs()
+
+    def _validation_error(self):
+        try:
+            self.model.validate()
+        except ParameterError as error:
+            return error
+        return None
+
+    def _refuse(self, name, value, reason) -> None:
+        self.log_error(f"{self.instance_name}: refused {name} = {value!r}: {reason}")
+
+    # ------------------------------------------------------------------ logging
+    def log_error(self, message: str) -> None:
+        self.log(escape_percent(message), Fmi2Status.error)
+
+    def log_info(self, message: str) -> None:
+        self.log(escape_percent(message), Fmi2Status.ok)
+
+    def _guarded(self, what: str, action, failure=None):
+        """Run ``action``; log any exception with its traceback instead of raising."""
+        try:
+            return action()
+        except ParameterError as error:
+            self.log_error(f"{self.instance_name}: {what}: {error}")
+        except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            self._phase = "failed" if self._phase == "stepping" else self._phase
+            self.log_error(f"{self.instance_name}: {what} failed:\n{traceback.format_exc()}")
+        return failure
+
+    # ------------------------------------------------------------------ FMI calls
+    def setup_experiment(self, start_time=0.0, stop_time=None, tolerance=None):
+        self._start_time = float(start_time)
+
+    def enter_initialization_mode(self):
+        self._phase = "initialization"
+
+    def exit_initialization_mode(self):
+        def initialize():
+            self.model.initialize(self._start_time)
+            self._phase = "stepping"
+        self._guarded("exit_initialization_mode", initialize)
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self._phase != "stepping":
+            self.log_error(f"{self.instance_name}: do_step refused: the instance is "
+                           f"{'failed after an earlier error' if self._phase == 'failed' else 'not initialized'}")
+            return False
+        if not (step_size > 0.0 and math.isfinite(step_size) and math.isfinite(current_time)):
+            self.log_error(f"{self.instance_name}: do_step refused: communication step "
+                           f"{step_size!r} at t = {current_time!r} must be finite and > 0")
+            return False
+
+        def step():
+            self.model.advance(current_time, step_size)
+            return True
+        return bool(self._guarded(f"do_step at t = {current_time!r}", step, failure=False))
+
+    def terminate(self):
+        self._phase = "terminated"
+
+    # pythonfmu raises on a wrong value reference or type; that must not become fatal
+    def _get(self, kind, getter, vrs):
+        result = self._guarded(f"get{kind}", lambda: getter(vrs))
+        return result if result is not None else [_DEFAULTS[kind.lower()]] * len(vrs)
+
+    def get_real(self, vrs):
+        return self._get("Real", super().get_real, vrs)
+
+    def get_integer(self, vrs):
+        return self._get("Integer", super().get_integer, vrs)
+
+    def get_boolean(self, vrs):
+        return self._get("Boolean", super().get_boolean, vrs)
+
+    def get_string(self, vrs):
+        return self._get("String", super().get_string, vrs)
+
+    def _put(self, kind, setter, vrs, values):
+        for vr, value in zip(vrs, values):
+            var = self.vars.get(vr)
+            if var is None:
+                self.log_error(f"{self.instance_name}: set{kind}: unknown value reference {vr}")
+                continue
+            if var.setter is None:
+                self.log_error(f"{self.instance_name}: set{kind}: {var.name} is an output or a "
+                               f"calculated parameter and cannot be set")
+                continue
+            self._guarded(f"set{kind} {var.name}", lambda vr=vr, value=value: setter([vr], [value]))
+
+    def set_real(self, vrs, values):
+        self._put("Real", super().set_real, vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._put("Integer", super().set_integer, vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._put("Boolean", super().set_boolean, vrs, values)
+
+    def set_string(self, vrs, values):
+        self._put("String", super().set_string, vrs, values)
+
+    # ------------------------------------------------------------------ FMU state
+    def _get_fmu_state(self):
+        def snapshot():
+            values = {s.name: getattr(self.model, s.name) for s in self.specs
+                      if s.kind in ("parameter", "input")}
+            return {"values": values, "model": self.model.get_state(), "phase": self._phase,
+                    "start_time": self._start_time}
+        return self._guarded("getFMUstate", snapshot, failure={})
+
+    def _set_fmu_state(self, state):
+        def restore():
+            for name, value in state["values"].items():
+                setattr(self.model, name, value)
+            self.model.set_state(state["model"])
+            self._phase = state["phase"]
+            self._start_time = state["start_time"]
+        self._guarded("setFMUstate", restore)
+
+    # ------------------------------------------------------------------ modelDescription
+    def to_xml(self, model_options=dict()):
+        root = super().to_xml(model_options)
+        return model_description.complete(root, self.specs)

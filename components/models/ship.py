@@ -1,0 +1,260 @@
+"""The ship plant: steering gear + yaw dynamics + planar kinematics.
+
+One pure model (no FMI) that the ShipPlant FMU wraps. Inputs are held over a host
+step; the state is integrated with classical RK4 on an internal grid of at most
+``max_internal_step`` seconds, and the steering gear is solved exactly (see
+``steering_gear.py``), so results depend on the host's communication step only
+through how often the inputs change.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import clarke
+from .errors import ParameterError
+from .ship_dynamics import NONLINEAR_TERMS, nomoto_yaw_acceleration
+from .steering_gear import rudder_after, rudder_rate
+
+DEG = math.pi / 180.0
+PLANT_MODELS = ("nomoto", "state_space")
+KT_SOURCES = ("given", "clarke")
+SHIP_PRESETS = ("custom",) + tuple(clarke.PRESETS)
+
+_FULL = clarke.YUPENG_FULL_LOAD
+
+# name, kind, unit, start, description [, extra]
+VARIABLES = [
+    # structure of the plant
+    dict(name="plant_model", kind="parameter", type="string", start="nomoto", variability="fixed",
+         choices=PLANT_MODELS,
+         description="Yaw dynamics: 'nomoto' = first-order Nomoto response model with nonlinear term "
+                     "(eq. 37-42); 'state_space' = 2-DOF linear (v, r) model from Clarke's regressions (eq. 11-14)"),
+    dict(name="nonlinear_term", kind="parameter", type="string", start="listing", variability="fixed",
+         choices=NONLINEAR_TERMS,
+         description="Nomoto nonlinear term: 'listing' = Simulink Fcn2 (alpha-1/K) r + beta r^2 added to the "
+                     "rudder; 'text' = eq. 39-42, H(r) = alpha r + beta r^3; 'linear' = eq. 37"),
+    dict(name="kt_source", kind="parameter", type="string", start="given", variability="fixed",
+         choices=KT_SOURCES,
+         description="Where K and T come from: 'given' = parameters K and T; 'clarke' = Clarke's regressions "
+                     "from the ship particulars (eq. 9-21)"),
+    dict(name="ship_preset", kind="parameter", type="string", start="custom", variability="fixed",
+         choices=SHIP_PRESETS,
+         description="Ship particulars: 'custom' = the particulars parameters below; 'yupeng_full_load' or "
+                     "'yupeng_ballast' = Table 3.1 (overrides them)"),
+    # Nomoto parameters (Yupeng, paper 3.2.1)
+    dict(name="K", kind="parameter", unit="1/s", start=0.08,
+         description="Nomoto gain K (eq. 41), used when kt_source = 'given'"),
+    dict(name="T", kind="parameter", unit="s", start=39.09,
+         description="Nomoto time constant T (eq. 41), used when kt_source = 'given'"),
+    dict(name="alpha", kind="parameter", unit="1", start=0.98,
+         description="Coefficient alpha of the nonlinear term H(r) (eq. 38)"),
+    dict(name="beta", kind="parameter", unit="s2", start=4.1,
+         description="Coefficient beta of the nonlinear term H(r) (eq. 38); unit s^2 for the r^3 reading "
+                     "(s for the listing's r^2)"),
+    # particulars (Table 3.1, full load)
+    dict(name="length", kind="parameter", unit="m", start=_FULL.length, variability="fixed",
+         description="Length between perpendiculars L"),
+    dict(name="breadth", kind="parameter", unit="m", start=_FULL.breadth, variability="fixed",
+         description="Breadth B"),
+    dict(name="draft", kind="parameter", unit="m", start=_FULL.draft, variability="fixed",
+         description="Draft d"),
+    dict(name="block_coefficient", kind="parameter", unit="1", start=_FULL.block_coefficient,
+         variability="fixed", description="Block coefficient Cb"),
+    dict(name="displacement", kind="parameter", unit="t", start=_FULL.displacement, variability="fixed",
+         description="Displacement (mass) in tonnes"),
+    dict(name="xc", kind="parameter", unit="m", start=_FULL.xc, variability="fixed",
+         description="Longitudinal centre of gravity from midships (forward positive)"),
+    dict(name="rudder_area", kind="parameter", unit="m2", start=_FULL.rudder_area, variability="fixed",
+         description="Rudder area A_delta"),
+    dict(name="speed", kind="parameter", unit="m/s", start=_FULL.speed, variability="fixed",
+         description="Ship speed V (Clarke's regressions and the kinematics); 17.5 kn full load"),
+    # steering gear
+    dict(name="rudder_limit", kind="parameter", unit="rad", start=35.0 * DEG,
+         description="Rudder angle limit (text 3.2.1: 35 deg; Simulink listing: 25 deg)"),
+    dict(name="rudder_rate_limit", kind="parameter", unit="rad/s", start=5.0 * DEG,
+         description="Rudder rate limit of the steering gear (5 deg/s)"),
+    dict(name="servo_time_constant", kind="parameter", unit="s", start=1.0,
+         description="Steering gear time constant: 1 s = listing's servo sat(delta_c - delta); "
+                     "0 = ideal rate limiter"),
+    # initial state
+    dict(name="initial_heading", kind="parameter", unit="rad", start=0.0, variability="fixed",
+         description="Heading at the start time (clockwise from north)"),
+    dict(name="initial_yaw_rate", kind="parameter", unit="rad/s", start=0.0, variability="fixed",
+         description="Yaw rate at the start time"),
+    dict(name="initial_rudder_angle", kind="parameter", unit="rad", start=0.0, variability="fixed",
+         description="Rudder angle at the start time"),
+    dict(name="initial_north", kind="parameter", unit="m", start=0.0, variability="fixed",
+         description="North position at the start time"),
+    dict(name="initial_east", kind="parameter", unit="m", start=0.0, variability="fixed",
+         description="East position at the start time"),
+    dict(name="max_internal_step", kind="parameter", unit="s", start=0.05, variability="fixed",
+         description="Largest internal integration step (RK4); host steps are split into equal parts"),
+    # inputs
+    dict(name="rudder_order", kind="input", unit="rad", start=0.0,
+         description="Rudder order from the autopilot (limited to +-rudder_limit)"),
+    dict(name="disturbance_rudder", kind="input", unit="rad", start=0.0,
+         description="Equivalent disturbance rudder angle from wind, waves and current (added to the rudder)"),
+    dict(name="heading_disturbance", kind="input", unit="rad", start=0.0,
+         description="Wave-induced heading disturbance added to the measured heading (chapter 5)"),
+    dict(name="current_velocity_north", kind="input", unit="m/s", start=0.0,
+         description="Current velocity, north component (drifts the position, eq. 25 / 2.3.2)"),
+    dict(name="current_velocity_east", kind="input", unit="m/s", start=0.0,
+         description="Current velocity, east component"),
+    # outputs
+    dict(name="heading", kind="output", unit="rad", start=0.0,
+         description="True heading psi, clockwise from north, continuous (not wrapped)"),
+    dict(name="heading_measured", kind="output", unit="rad", start=0.0,
+         description="Measured heading = heading + heading_disturbance (what the compass reads)"),
+    dict(name="yaw_rate", kind="output", unit="rad/s", start=0.0, description="Yaw rate r"),
+    dict(name="rudder_angle", kind="output", unit="rad", start=0.0,
+         description="Actual rudder angle after the steering gear"),
+    dict(name="rudder_rate", kind="output", unit="rad/s", start=0.0,
+         description="Actual rudder rate of the steering gear"),
+    dict(name="sway_velocity", kind="output", unit="m/s", start=0.0,
+         description="Sway velocity v (state-space model; 0 for the Nomoto model)"),
+    dict(name="position_north", kind="output", unit="m", start=0.0, description="North position"),
+    dict(name="position_east", kind="output", unit="m", start=0.0, description="East position"),
+    dict(name="nomoto_K", kind="calculated", unit="1/s", start=0.08,
+         description="Nomoto K in use (given, or |K| from Clarke's regressions)"),
+    dict(name="nomoto_T", kind="calculated", unit="s", start=39.09,
+         description="Nomoto T in use (given, or from Clarke's regressions)"),
+]
+
+_PARTICULARS = ("length", "breadth", "draft", "block_coefficient", "displacement", "xc",
+                "rudder_area", "speed")
+
+
+class ShipPlant:
+    """Steering gear + yaw dynamics + kinematics; the protocol of ``protocol.py``."""
+
+    VARIABLES = VARIABLES
+
+    def __init__(self):
+        for v in VARIABLES:
+            setattr(self, v["name"], v["start"])
+        self._x = np.zeros(5)  # v, r, psi, north, east
+        self._delta = 0.0
+        self._A = np.zeros((2, 2))
+        self._B = np.zeros(2)
+
+    # ------------------------------------------------------------------ parameters
+    def particulars(self) -> clarke.ShipParticulars:
+        if self.ship_preset in clarke.PRESETS:
+            return clarke.PRESETS[self.ship_preset]
+        return clarke.ShipParticulars(**{n: float(getattr(self, n)) for n in _PARTICULARS})
+
+    def validate(self) -> None:
+        for name, choices in (("plant_model", PLANT_MODELS), ("nonlinear_term", NONLINEAR_TERMS),
+                              ("kt_source", KT_SOURCES), ("ship_preset", SHIP_PRESETS)):
+            value = getattr(self, name)
+            if value not in choices:
+                raise ParameterError(name, value, "must be one of " + ", ".join(repr(c) for c in choices))
+        for v in VARIABLES:
+            if v.get("type", "real") == "real":
+                value = getattr(self, v["name"])
+                if not math.isfinite(value):
+                    raise ParameterError(v["name"], value, "must be a finite number")
+        if self.kt_source == "given":
+            if self.T <= 0.0:
+                raise ParameterError("T", self.T, "the Nomoto time constant must be > 0")
+            if self.K == 0.0:
+                raise ParameterError("K", self.K, "the Nomoto gain must not be 0")
+        for name in ("rudder_limit", "rudder_rate_limit"):
+            if getattr(self, name) <= 0.0:
+                raise ParameterError(name, getattr(self, name), "must be > 0")
+        if self.servo_time_constant < 0.0:
+            raise ParameterError("servo_time_constant", self.servo_time_constant, "must be >= 0")
+        if self.max_internal_step <= 0.0:
+            raise ParameterError("max_internal_step", self.max_internal_step, "must be > 0")
+        if self.plant_model == "state_space" or self.kt_source == "clarke":
+            self.particulars().validate()
+        self._derive()
+        if self.kt_source == "clarke" and not (self.nomoto_T > 0.0):
+            raise ParameterError("ship particulars", self.nomoto_T,
+                                 "Clarke's regressions give a non-positive T: the particulars describe an "
+                                 "unstable or impossible ship")
+
+    def _derive(self) -> None:
+        """Quantities computed from the parameters (K, T in use; A, B)."""
+        if self.kt_source == "clarke":
+            ind = clarke.nomoto_indices(self.particulars())
+            self.nomoto_K, self.nomoto_T = abs(float(ind.K)), float(ind.T)
+        else:
+            self.nomoto_K, self.nomoto_T = float(self.K), float(self.T)
+        if self.plant_model == "state_space":
+            A, B = clarke.state_space(self.particulars())
+            # Clarke's N'delta < 0 turns to port for positive rudder; mirror to our convention.
+            self._A, self._B = A, -B
+
+    def on_parameters_changed(self) -> None:
+        self._derive()
+
+    @property
+    def ship_speed(self) -> float:
+        return self.particulars().speed
+
+    # ------------------------------------------------------------------ dynamics
+    def _derivatives(self, x: np.ndarray, delta: float) -> np.ndarray:
+        v, r, psi = x[0], x[1], x[2]
+        delta_total = delta + self.disturbance_rudder
+        if self.plant_model == "state_space":
+            dv, dr = self._A @ np.array([v, r]) + self._B * delta_total  # eq. 12
+        else:
+            dv = 0.0
+            dr = nomoto_yaw_acceleration(r, delta_total, self.nomoto_K, self.nomoto_T,
+                                         self.alpha, self.beta, self.nonlinear_term)
+        U = self.ship_speed
+        c, s = math.cos(psi), math.sin(psi)
+        return np.array([dv, dr, r,
+                         U * c - v * s + self.current_velocity_north,
+                         U * s + v * c + self.current_velocity_east])
+
+    def _order(self) -> float:
+        return max(-self.rudder_limit, min(self.rudder_limit, self.rudder_order))
+
+    def _rudder(self, delta0: float, dt: float) -> float:
+        return rudder_after(delta0, self._order(), dt, self.rudder_rate_limit, self.servo_time_constant)
+
+    def initialize(self, t0: float) -> None:
+        self.validate()
+        self._x = np.array([0.0, self.initial_yaw_rate, self.initial_heading,
+                            self.initial_north, self.initial_east], dtype=float)
+        self._delta = float(self.initial_rudder_angle)
+        self._update_outputs()
+
+    def advance(self, t: float, h: float) -> None:
+        n = max(1, math.ceil(h / self.max_internal_step - 1e-9))
+        dt = h / n
+        x, delta = self._x, self._delta
+        for _ in range(n):
+            d_mid = self._rudder(delta, 0.5 * dt)
+            d_end = self._rudder(delta, dt)
+            k1 = self._derivatives(x, delta)
+            k2 = self._derivatives(x + 0.5 * dt * k1, d_mid)
+            k3 = self._derivatives(x + 0.5 * dt * k2, d_mid)
+            k4 = self._derivatives(x + dt * k3, d_end)
+            x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            delta = d_end
+        self._x, self._delta = x, delta
+        self._update_outputs()
+
+    def _update_outputs(self) -> None:
+        v, r, psi, north, east = (float(a) for a in self._x)
+        self.sway_velocity, self.yaw_rate, self.heading = v, r, psi
+        self.position_north, self.position_east = north, east
+        self.heading_measured = psi + self.heading_disturbance
+        self.rudder_angle = self._delta
+        self.rudder_rate = rudder_rate(self._delta, self._order(), self.rudder_rate_limit,
+                                       self.servo_time_constant)
+
+    # ------------------------------------------------------------------ state
+    def get_state(self) -> dict:
+        return {"x": [float(a) for a in self._x], "delta": float(self._delta)}
+
+    def set_state(self, state: dict) -> None:
+        self._x = np.array(state["x"], dtype=float)
+        self._delta = float(state["delta"])
+        self._derive()
+        self._update_outputs()
