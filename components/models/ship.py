@@ -134,10 +134,11 @@ class ShipPlant:
     def __init__(self):
         for v in VARIABLES:
             setattr(self, v["name"], v["start"])
-        self._x = np.zeros(5)  # v, r, psi, north, east
+        self._x = [0.0] * 5  # v, r, psi, north, east
+        self._speed = float(self.speed)
         self._delta = 0.0
-        self._A = np.zeros((2, 2))
-        self._B = np.zeros(2)
+        self._A = [[0.0, 0.0], [0.0, 0.0]]
+        self._B = [0.0, 0.0]
 
     # ------------------------------------------------------------------ parameters
     def particulars(self) -> clarke.ShipParticulars:
@@ -186,30 +187,30 @@ class ShipPlant:
         if self.plant_model == "state_space":
             A, B = clarke.state_space(self.particulars())
             # Clarke's N'delta < 0 turns to port for positive rudder; mirror to our convention.
-            self._A, self._B = A, -B
+            self._A, self._B = A.tolist(), (-B).tolist()
+        self._speed = float(self.particulars().speed)
 
     def on_parameters_changed(self) -> None:
         self._derive()
 
-    @property
-    def ship_speed(self) -> float:
-        return self.particulars().speed
-
     # ------------------------------------------------------------------ dynamics
-    def _derivatives(self, x: np.ndarray, delta: float) -> np.ndarray:
+    def _derivatives(self, x, delta: float) -> tuple:
+        """Time derivatives of x = (v, r, psi, north, east) for a rudder angle delta."""
         v, r, psi = x[0], x[1], x[2]
         delta_total = delta + self.disturbance_rudder
         if self.plant_model == "state_space":
-            dv, dr = self._A @ np.array([v, r]) + self._B * delta_total  # eq. 12
+            (a11, a12), (a21, a22) = self._A
+            dv = a11 * v + a12 * r + self._B[0] * delta_total  # eq. 12
+            dr = a21 * v + a22 * r + self._B[1] * delta_total
         else:
             dv = 0.0
             dr = nomoto_yaw_acceleration(r, delta_total, self.nomoto_K, self.nomoto_T,
                                          self.alpha, self.beta, self.nonlinear_term)
-        U = self.ship_speed
+        U = self._speed
         c, s = math.cos(psi), math.sin(psi)
-        return np.array([dv, dr, r,
-                         U * c - v * s + self.current_velocity_north,
-                         U * s + v * c + self.current_velocity_east])
+        return (dv, dr, r,
+                U * c - v * s + self.current_velocity_north,
+                U * s + v * c + self.current_velocity_east)
 
     def _order(self) -> float:
         return max(-self.rudder_limit, min(self.rudder_limit, self.rudder_order))
@@ -219,25 +220,30 @@ class ShipPlant:
 
     def initialize(self, t0: float) -> None:
         self.validate()
-        self._x = np.array([0.0, self.initial_yaw_rate, self.initial_heading,
-                            self.initial_north, self.initial_east], dtype=float)
+        self._x = [0.0, float(self.initial_yaw_rate), float(self.initial_heading),
+                   float(self.initial_north), float(self.initial_east)]
         self._delta = float(self.initial_rudder_angle)
         self._update_outputs()
 
     def advance(self, t: float, h: float) -> None:
         n = max(1, math.ceil(h / self.max_internal_step - 1e-9))
         dt = h / n
-        x, delta = self._x, self._delta
-        for _ in range(n):
-            d_mid = self._rudder(delta, 0.5 * dt)
+        x, delta = tuple(self._x), self._delta
+        half, sixth = 0.5 * dt, dt / 6.0
+        for _ in range(n):  # classical RK4; the rudder is known exactly inside the step
+            d_mid = self._rudder(delta, half)
             d_end = self._rudder(delta, dt)
             k1 = self._derivatives(x, delta)
-            k2 = self._derivatives(x + 0.5 * dt * k1, d_mid)
-            k3 = self._derivatives(x + 0.5 * dt * k2, d_mid)
-            k4 = self._derivatives(x + dt * k3, d_end)
-            x = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            k2 = self._derivatives([a + half * b for a, b in zip(x, k1)], d_mid)
+            k3 = self._derivatives([a + half * b for a, b in zip(x, k2)], d_mid)
+            k4 = self._derivatives([a + dt * b for a, b in zip(x, k3)], d_end)
+            x = tuple(a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                      for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
             delta = d_end
-        self._x, self._delta = x, delta
+        self._x, self._delta = list(x), delta
+        self._update_outputs()
+
+    def refresh_outputs(self) -> None:
         self._update_outputs()
 
     def _update_outputs(self) -> None:
@@ -254,7 +260,7 @@ class ShipPlant:
         return {"x": [float(a) for a in self._x], "delta": float(self._delta)}
 
     def set_state(self, state: dict) -> None:
-        self._x = np.array(state["x"], dtype=float)
+        self._x = [float(a) for a in state["x"]]
         self._delta = float(state["delta"])
         self._derive()
         self._update_outputs()
