@@ -28,7 +28,11 @@ def missing(script_file) -> list[str]:
         for sep in ("==", ">=", "<=", "~=", ">", "<", "!=", "[", ";", " "):
             name = name.split(sep)[0]
         module = MODULE_OF.get(name.lower(), name.replace("-", "_").lower())
-        if importlib.util.find_spec(module) is None:
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
             lacking.append(line)
     return lacking
 

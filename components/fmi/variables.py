@@ -99,7 +99,7 @@ def normalise(table: list[dict], owner: str) -> list[VariableSpec]:
             raise SpecError(f"{where}: type {vtype!r} is not one of {TYPES}")
         if not entry.get("description"):
             raise SpecError(f"{where}: every variable needs a description")
-        unit = entry.get("unit")
+        unit = entry.get("unit") or None  # "" = no unit
         if unit is not None and vtype != "real":
             unit = None  # FMI 2.0 units belong to Real variables only
         if unit is not None and unit not in UNITS:
