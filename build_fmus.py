@@ -2,10 +2,10 @@
 """Build the project's FMUs into fmus/ with pythonfmu, then complete and check them.
 
 For each FMU:
-1. bundle the ``components`` package under a content-hashed name
-   (``nfad_components_<hash>``), so that FMUs built from different sources never share
-   modules in the one interpreter all pythonfmu FMUs of a process share
-   (fmi-pitfalls item 1), and write that name into the slave script;
+1. bundle the ``components`` package under a per-FMU, content-hashed name
+   (``nfad_<fmu>_<hash>``), so that FMUs never share modules in the one interpreter
+   all pythonfmu FMUs of a process share (fmi-pitfalls item 1), and write that name
+   into the slave script;
 2. write the FMU's Python requirements to resources/requirements.txt;
 3. build with pythonfmu (FMU state get/set and serialisation enabled); the
    modelDescription is completed by components/fmi/model_description.py;
@@ -54,13 +54,18 @@ def _library_files() -> list[Path]:
     return sorted(p for p in COMPONENTS.rglob("*.py") if "__pycache__" not in p.parts)
 
 
-def library_name() -> str:
-    """Content hash of the components package: same sources -> same bundled name."""
+def library_name(fmu_name: str) -> str:
+    """``nfad_<fmu>_<content hash>``: same FMU from the same sources -> same bundled name.
+
+    Each FMU gets its own copy: a package shared by several FMUs would keep the
+    ``__path__`` of whichever FMU was extracted first, and break when the host deletes
+    that extraction folder before the next instantiation (measured with fmpy).
+    """
     digest = hashlib.sha256()
     for path in _library_files():
         digest.update(str(path.relative_to(COMPONENTS)).encode())
         digest.update(path.read_bytes())
-    return "nfad_components_" + digest.hexdigest()[:12]
+    return f"nfad_{fmu_name.lower()}_{digest.hexdigest()[:12]}"
 
 
 def _stage(spec: FmuSpec, stage: Path, library: str) -> Path:
@@ -79,7 +84,7 @@ def _stage(spec: FmuSpec, stage: Path, library: str) -> Path:
 def build_one(spec: FmuSpec, out_dir: Path, shim: Path | None) -> Path:
     from pythonfmu import FmuBuilder
 
-    library = library_name()
+    library = library_name(spec.name)
     with tempfile.TemporaryDirectory(prefix=f"build_{spec.name}_") as tmp:
         stage = Path(tmp) / "stage"
         stage.mkdir()

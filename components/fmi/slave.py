@@ -1,7 +1,14 @@
-"""``ModelSlave``: one pythonfmu slave that wraps any pure model of ``components.models``.
+"""The FMI behaviour of every slave, written once, for any pure model of
+``components.models``.
 
-A per-FMU slave only names its model class and its metadata; everything FMI lives
-here, once:
+A per-FMU slave script defines ``class X(Fmi2Slave)`` directly, calls ``attach`` in
+``__init__`` and ``do_step`` in ``do_step``, and ``install(X)`` copies the remaining
+methods onto the class. Why not a common base class: pythonfmu 0.7.0's C layer
+walks the ``__mro__`` of the classes in the slave module on every instantiation and
+drops references it does not own; an intermediate base class is freed after a few
+instantiations and the next one fails ("[ctor] findClass") or crashes (measured:
+instantiate/free twice is enough). With ``X(Fmi2Slave)`` the MRO holds only
+pythonfmu's and Python's own classes. Everything FMI lives here:
 
 * variables generated from the model's ``VARIABLES`` table, with units, ranges and
   InitialUnknowns completed in the modelDescription (``model_description.py``);
@@ -40,19 +47,36 @@ def escape_percent(text: str) -> str:
     return text.replace("%", "%%")
 
 
-class ModelSlave(Fmi2Slave):
-    """Base of every FMU of this project. Subclasses set ``model_class``."""
+METADATA = dict(author="NFAD course-keeping toolkit developers", license="MIT", version="0.1.0",
+                default_experiment=DefaultExperiment(start_time=0.0, stop_time=1000.0, step_size=0.1))
 
-    model_class = None  # the pure model this FMU wraps
-    author = "NFAD course-keeping toolkit developers"
-    license = "MIT"
-    version = "0.1.0"
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1000.0, step_size=0.1)
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.model = self.model_class()
-        self.specs = normalise(self.model.VARIABLES, self.model_class.__name__)
+def attach(slave: Fmi2Slave, model_class) -> None:
+    """Call from the slave's ``__init__`` after ``super().__init__``."""
+    _SlaveMethods._attach(slave, model_class)
+
+
+def do_step(slave: Fmi2Slave, current_time: float, step_size: float) -> bool:
+    return _SlaveMethods.do_step(slave, current_time, step_size)
+
+
+def install(cls):
+    """Copy the shared FMI methods and metadata onto a slave class ``X(Fmi2Slave)``."""
+    for name, value in vars(_SlaveMethods).items():
+        if callable(value) and not name.startswith("__") and name not in ("_attach",):
+            if name not in vars(cls):
+                setattr(cls, name, value)
+    for name, value in METADATA.items():
+        setattr(cls, name, value)
+    return cls
+
+
+class _SlaveMethods:
+    """Not a base class: a holder whose functions ``install`` copies onto a slave."""
+
+    def _attach(self, model_class):
+        self.model = model_class()
+        self.specs = normalise(self.model.VARIABLES, model_class.__name__)
         self._spec_by_name = {s.name: s for s in self.specs}
         self._phase = "instantiated"  # -> "initialization" -> "stepping" | "failed"
         self._start_time = 0.0
@@ -163,16 +187,16 @@ class ModelSlave(Fmi2Slave):
         return result if result is not None else [_DEFAULTS[kind.lower()]] * len(vrs)
 
     def get_real(self, vrs):
-        return self._get("Real", super().get_real, vrs)
+        return self._get("Real", lambda v: Fmi2Slave.get_real(self, v), vrs)
 
     def get_integer(self, vrs):
-        return self._get("Integer", super().get_integer, vrs)
+        return self._get("Integer", lambda v: Fmi2Slave.get_integer(self, v), vrs)
 
     def get_boolean(self, vrs):
-        return self._get("Boolean", super().get_boolean, vrs)
+        return self._get("Boolean", lambda v: Fmi2Slave.get_boolean(self, v), vrs)
 
     def get_string(self, vrs):
-        return self._get("String", super().get_string, vrs)
+        return self._get("String", lambda v: Fmi2Slave.get_string(self, v), vrs)
 
     def _put(self, kind, setter, vrs, values):
         for vr, value in zip(vrs, values):
@@ -187,16 +211,16 @@ class ModelSlave(Fmi2Slave):
             self._guarded(f"set{kind} {var.name}", lambda vr=vr, value=value: setter([vr], [value]))
 
     def set_real(self, vrs, values):
-        self._put("Real", super().set_real, vrs, values)
+        self._put("Real", lambda v, x: Fmi2Slave.set_real(self, v, x), vrs, values)
 
     def set_integer(self, vrs, values):
-        self._put("Integer", super().set_integer, vrs, values)
+        self._put("Integer", lambda v, x: Fmi2Slave.set_integer(self, v, x), vrs, values)
 
     def set_boolean(self, vrs, values):
-        self._put("Boolean", super().set_boolean, vrs, values)
+        self._put("Boolean", lambda v, x: Fmi2Slave.set_boolean(self, v, x), vrs, values)
 
     def set_string(self, vrs, values):
-        self._put("String", super().set_string, vrs, values)
+        self._put("String", lambda v, x: Fmi2Slave.set_string(self, v, x), vrs, values)
 
     # ------------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
@@ -218,5 +242,5 @@ class ModelSlave(Fmi2Slave):
 
     # ------------------------------------------------------------------ modelDescription
     def to_xml(self, model_options=dict()):
-        root = super().to_xml(model_options)
+        root = Fmi2Slave.to_xml(self, model_options)
         return model_description.complete(root, self.specs)

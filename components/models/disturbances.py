@@ -1,0 +1,381 @@
+"""Wind, wave and current disturbances of the course-keeping loop, as one model.
+
+Follows :mod:`components.models.protocol`. All attributes are SI, angles in radians.
+Directions are compass angles, clockwise from north: ``wind_direction`` and
+``wave_direction`` are where the wind / waves come FROM (meteorological), while
+``current_direction`` is where the current flows TOWARDS (oceanographic), as usual.
+
+Paper mapping (MSc paper, section 2.3 and chapter 5, Simulink listing "backstep56"):
+
+* ``wind_model = "equivalent_rudder"`` (default, chapter 5): constant equivalent rudder
+  (text 0.95 deg, listing "stationary wind1" 3*3.14/180 rad) plus gusts as
+  band-limited white noise (listing "random wind1": Cov 1e-4, Ts 0.5), both added to
+  the rudder at the plant input -> ``disturbance_rudder``.
+* ``wind_model = "force_model"``: eq. 23 loads from the relative wind plus eq. 24 gust
+  moment (std ``sigma_N``, held for ``gust_sample_time``); the yaw moment becomes an
+  equivalent rudder ``N / |N_delta|`` (eq. 36 with ``k = 0.375 rho L`` by default).
+* ``wave_model = "filter"`` (default, eq. 54-55): the 2nd-order wave filter driven by
+  band-limited white noise (listing: Cov 1e-5, Ts 0.5); its output is
+  ``heading_disturbance``, added to the measured heading as in the listing ("Sum8").
+* ``wave_model = "spectral"`` (eq. 26-36): equal-energy components of the ITTC or
+  China coastal spectrum; elevation, yaw moment (eq. 35) and its equivalent rudder
+  (eq. 36), which is added to ``disturbance_rudder``.
+* Current (eq. 25): loads from the current relative to the heading; the moment's
+  equivalent rudder is added to ``disturbance_rudder``; the velocity components are
+  outputs for kinematic plants.
+
+Random streams: ``gust_seed`` (default ``seed``) drives the gusts, ``wave_seed``
+(default ``seed + 1``) drives the wave-filter noise or the spectral phases. The listing
+uses the same seed (23341) for both; set ``gust_seed = wave_seed`` to reproduce that
+(identical standard-normal sequences). Noise runs on its own clock from the
+``t0`` of :meth:`initialize`, so results do not depend on the host step.
+
+Default windage areas (the paper gives none) are estimates for the 189 m ship:
+lateral ~ 189 m x 8 m freeboard + 30 m x 15 m superstructure ~ 2000 m^2, frontal
+~ 27.8 m x 8 m + 20 m x 12 m ~ 450 m^2. With them the force model at the chapter-5
+condition (Beaufort 6 = 12.3 m/s from 100 deg, course 50 deg, 17.5 kn) gives a mean
+equivalent rudder of -0.94 deg, i.e. the text's 0.95 deg in magnitude (the sign follows
+this module's convention: positive = yaw to starboard).
+"""
+from __future__ import annotations
+
+import math
+
+from . import current as current_mod
+from . import waves as waves_mod
+from . import wind as wind_mod
+from .errors import ParameterError
+from .noise import BandLimitedWhiteNoise
+from .wave_filter import WaveFilter
+
+KNOT = 1852.0 / 3600.0
+
+WIND_MODELS = ("equivalent_rudder", "force_model", "off")
+WAVE_MODELS = ("filter", "spectral", "off")
+WAVE_FREQUENCIES = ("encounter", "absolute")
+
+_P, _I, _O = "parameter", "input", "output"
+
+VARIABLES = [
+    # --- wind
+    dict(name="wind_model", kind=_P, unit="", start="equivalent_rudder",
+         description="'equivalent_rudder' (chapter 5), 'force_model' (eq. 23-24) or 'off'"),
+    dict(name="wind_equivalent_rudder", kind=_P, unit="rad", start=math.radians(0.95),
+         description="mean-wind equivalent rudder angle (text 0.95 deg; listing 3*3.14/180)"),
+    dict(name="gust_covariance", kind=_P, unit="rad2.s", start=1e-4,
+         description="gust noise power Cov of the band-limited white noise (sample var Cov/Ts)"),
+    dict(name="gust_sample_time", kind=_P, unit="s", start=0.5,
+         description="gust noise sample (hold) time Ts"),
+    dict(name="wind_speed", kind=_P, unit="m/s", start=wind_mod.beaufort_wind_speed(6),
+         description="true wind speed V_T (default Beaufort 6 midpoint, 12.3 m/s)"),
+    dict(name="wind_direction", kind=_P, unit="rad", start=math.radians(100.0),
+         description="direction the wind comes FROM, clockwise from north"),
+    # --- waves
+    dict(name="wave_model", kind=_P, unit="", start="filter",
+         description="'filter' (eq. 54-55), 'spectral' (eq. 26-36) or 'off'"),
+    dict(name="wave_filter_numerator", kind=_P, unit="", start="s",
+         description="'s' (text eq. 55: Kw s/(...)) or 'constant' (listing: Kw/(...))"),
+    dict(name="wave_noise_covariance", kind=_P, unit="1/s", start=1e-5,
+         description="noise power Cov of the wave-filter input noise"),
+    dict(name="wave_sample_time", kind=_P, unit="s", start=0.5,
+         description="wave-filter input noise sample (hold) time Ts"),
+    dict(name="wave_gain", kind=_P, unit="", start=0.4198,
+         description="wave filter gain Kw (numerator coefficient)"),
+    dict(name="wave_damping_coefficient", kind=_P, unit="1/s", start=0.3638,
+         description="s^1 coefficient of the wave filter denominator (2 zeta w0)"),
+    dict(name="wave_stiffness_coefficient", kind=_P, unit="1/s2", start=0.3675,
+         description="s^0 coefficient of the wave filter denominator (w0^2)"),
+    dict(name="wave_spectrum", kind=_P, unit="", start="ittc",
+         description="'ittc' single-parameter or 'china_coastal' (eq. 32, uses wind_speed)"),
+    dict(name="sea_state", kind=_P, unit="", start=4,
+         description="sea state class 0-9 (table 2.1, class-midpoint H13; class 9: 10 m)"),
+    dict(name="significant_wave_height", kind=_P, unit="m", start=-1.0,
+         description="H13 override for the ITTC spectrum; negative (-1) = from sea_state"),
+    dict(name="wave_direction", kind=_P, unit="rad", start=0.0,
+         description="direction the waves come FROM, clockwise from north"),
+    dict(name="wave_components", kind=_P, unit="", start=50,
+         description="number N of equal-energy regular wave components (eq. 33-34)"),
+    dict(name="wave_frequency", kind=_P, unit="", start="encounter",
+         description="'encounter' (w - w^2 U cos(gamma)/g) or 'absolute' (text eq. 34)"),
+    # --- current
+    dict(name="current_speed", kind=_P, unit="m/s", start=0.0,
+         description="current speed V_C"),
+    dict(name="current_direction", kind=_P, unit="rad", start=0.0,
+         description="direction the current flows TOWARDS, clockwise from north"),
+    # --- randomness
+    dict(name="seed", kind=_P, unit="", start=23341,
+         description="master seed (listing: 23341)"),
+    dict(name="gust_seed", kind=_P, unit="", start=-1,
+         description="seed of the gust noise; -1 = seed"),
+    dict(name="wave_seed", kind=_P, unit="", start=-1,
+         description="seed of the wave noise / spectral phases; -1 = seed + 1"),
+    # --- ship
+    dict(name="ship_length", kind=_P, unit="m", start=189.0,
+         description="length between perpendiculars / waterline L"),
+    dict(name="ship_breadth", kind=_P, unit="m", start=27.8, description="breadth B"),
+    dict(name="ship_draft", kind=_P, unit="m", start=11.0, description="draft d"),
+    dict(name="ship_speed", kind=_P, unit="m/s", start=17.5 * KNOT,
+         description="ship speed V (17.5 kn); used for relative wind, encounter, eq. 36"),
+    dict(name="rudder_area", kind=_P, unit="m2", start=38.0, description="rudder area A_r"),
+    dict(name="rudder_moment_constant", kind=_P, unit="kg/m2", start=-1.0,
+         description="eq. 36 constant k (N_r = 2 k A_r V^2 delta); -1 = 0.375 rho_water L"),
+    dict(name="lateral_windage_area", kind=_P, unit="m2", start=2000.0,
+         description="lateral projected area above water A_y = S_w (estimate, see docs)"),
+    dict(name="frontal_windage_area", kind=_P, unit="m2", start=450.0,
+         description="frontal projected area above water A_x (estimate, see docs)"),
+    dict(name="rho_water", kind=_P, unit="kg/m3", start=1025.0, description="sea water density"),
+    dict(name="rho_air", kind=_P, unit="kg/m3", start=1.225, description="air density"),
+    # --- inputs
+    dict(name="heading", kind=_I, unit="rad", start=0.0,
+         description="ship heading psi, clockwise from north"),
+    # --- outputs
+    dict(name="disturbance_rudder", kind=_O, unit="rad", start=0.0,
+         description="total equivalent rudder: wind + spectral waves + current (add to rudder)"),
+    dict(name="heading_disturbance", kind=_O, unit="rad", start=0.0,
+         description="wave-filter output, added to the measured heading (0 unless 'filter')"),
+    dict(name="wind_rudder", kind=_O, unit="rad", start=0.0,
+         description="wind part of disturbance_rudder (constant + gust, or force model)"),
+    dict(name="wave_rudder", kind=_O, unit="rad", start=0.0,
+         description="spectral-wave part of disturbance_rudder (eq. 36)"),
+    dict(name="current_rudder", kind=_O, unit="rad", start=0.0,
+         description="current part of disturbance_rudder"),
+    dict(name="relative_wind_speed", kind=_O, unit="m/s", start=0.0,
+         description="apparent wind speed V_r at the moving ship"),
+    dict(name="relative_wind_angle", kind=_O, unit="rad", start=0.0,
+         description="apparent wind comes from this angle, clockwise from the bow"),
+    dict(name="wave_elevation", kind=_O, unit="m", start=0.0,
+         description="wave elevation at the ship (spectral model; 0 otherwise)"),
+    dict(name="wind_yaw_moment", kind=_O, unit="N.m", start=0.0,
+         description="wind yaw moment (force model: eq. 23 + gust; else wind_rudder*|N_delta|)"),
+    dict(name="wave_yaw_moment", kind=_O, unit="N.m", start=0.0,
+         description="wave yaw moment eq. 35 (spectral model; 0 otherwise)"),
+    dict(name="current_yaw_moment", kind=_O, unit="N.m", start=0.0,
+         description="current yaw moment eq. 25"),
+    dict(name="wind_force_x", kind=_O, unit="N", start=0.0,
+         description="wind surge force eq. 23 (force model; 0 otherwise)"),
+    dict(name="wind_force_y", kind=_O, unit="N", start=0.0,
+         description="wind sway force eq. 23, + to starboard (force model; 0 otherwise)"),
+    dict(name="current_force_x", kind=_O, unit="N", start=0.0, description="current surge force eq. 25"),
+    dict(name="current_force_y", kind=_O, unit="N", start=0.0,
+         description="current sway force eq. 25, + to starboard"),
+    dict(name="current_velocity_north", kind=_O, unit="m/s", start=0.0,
+         description="current velocity, north component"),
+    dict(name="current_velocity_east", kind=_O, unit="m/s", start=0.0,
+         description="current velocity, east component"),
+]
+
+_STRING_CHOICES = {
+    "wind_model": WIND_MODELS,
+    "wave_model": WAVE_MODELS,
+    "wave_filter_numerator": ("s", "constant"),
+    "wave_spectrum": waves_mod.SPECTRA,
+    "wave_frequency": WAVE_FREQUENCIES,
+}
+_INTEGERS = ("sea_state", "wave_components", "seed", "gust_seed", "wave_seed")
+_NONNEGATIVE = ("gust_covariance", "wind_speed", "wave_noise_covariance", "current_speed",
+                "lateral_windage_area", "frontal_windage_area", "ship_speed")
+_POSITIVE = ("gust_sample_time", "wave_sample_time", "ship_length", "ship_breadth",
+             "ship_draft", "rudder_area", "rho_water", "rho_air",
+             "wave_damping_coefficient", "wave_stiffness_coefficient")
+_OUTPUTS = [v["name"] for v in VARIABLES if v["kind"] == _O]
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class Disturbances:
+    """Wind + waves + current; see the module docstring and :data:`VARIABLES`."""
+
+    VARIABLES = VARIABLES
+
+    def __init__(self, **values):
+        for v in VARIABLES:
+            setattr(self, v["name"], v["start"])
+        names = {v["name"] for v in VARIABLES}
+        for k, val in values.items():
+            if k not in names:
+                raise AttributeError(f"unknown variable {k!r}")
+            setattr(self, k, val)
+        self.time = 0.0
+        self._built = False
+
+    # ------------------------------------------------------------------ validation
+    def validate(self) -> None:
+        for name, choices in _STRING_CHOICES.items():
+            val = getattr(self, name)
+            if val not in choices:
+                raise ParameterError(name, val, f"expected one of {choices}")
+        for name in _INTEGERS:
+            val = getattr(self, name)
+            if isinstance(val, bool) or not isinstance(val, (int, float)) \
+                    or not math.isfinite(val) or val != int(val):
+                raise ParameterError(name, val, "expected an integer")
+        for v in VARIABLES:
+            if v["kind"] == _O or isinstance(v["start"], str) or v["name"] in _INTEGERS:
+                continue
+            val = getattr(self, v["name"])
+            if isinstance(val, bool) or not isinstance(val, (int, float)):
+                raise ParameterError(v["name"], val, "expected a number")
+            if not math.isfinite(val):
+                raise ParameterError(v["name"], val, "must be finite (not NaN/inf)")
+        for name in _NONNEGATIVE:
+            if getattr(self, name) < 0:
+                raise ParameterError(name, getattr(self, name), "must be >= 0")
+        for name in _POSITIVE:
+            if getattr(self, name) <= 0:
+                raise ParameterError(name, getattr(self, name), "must be > 0")
+        if not 0 <= self.sea_state <= 9:
+            raise ParameterError("sea_state", self.sea_state, "sea state class must be 0..9")
+        if not 1 <= self.wave_components <= 10000:
+            raise ParameterError("wave_components", self.wave_components, "must be 1..10000")
+        if self.seed < 0:
+            raise ParameterError("seed", self.seed, "must be >= 0")
+        for name in ("gust_seed", "wave_seed"):
+            if getattr(self, name) < -1:
+                raise ParameterError(name, getattr(self, name), "must be >= 0, or -1 for default")
+        if self.rudder_moment_constant <= 0 and self.rudder_moment_constant != -1:
+            raise ParameterError("rudder_moment_constant", self.rudder_moment_constant,
+                                 "must be > 0, or -1 for 0.375 rho_water L")
+        needs_speed = (self.wind_model == "force_model" or self.wave_model == "spectral"
+                       or self.current_speed > 0)
+        if needs_speed and self.ship_speed <= 0:
+            raise ParameterError("ship_speed", self.ship_speed,
+                                 "must be > 0 to convert moments to an equivalent rudder")
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def effective_gust_seed(self) -> int:
+        return int(self.seed) if self.gust_seed == -1 else int(self.gust_seed)
+
+    @property
+    def effective_wave_seed(self) -> int:
+        return int(self.seed) + 1 if self.wave_seed == -1 else int(self.wave_seed)
+
+    @property
+    def effective_significant_wave_height(self) -> float:
+        return waves_mod.significant_wave_height(
+            int(self.sea_state),
+            self.significant_wave_height if self.significant_wave_height >= 0 else None)
+
+    @property
+    def rudder_moment_derivative(self) -> float:
+        """``2 k A_r V^2`` of eq. 36 [N m / rad] (default = Clarke's |N_delta|)."""
+        k = (waves_mod.default_rudder_constant(self.rho_water, self.ship_length)
+             if self.rudder_moment_constant == -1 else self.rudder_moment_constant)
+        return 2.0 * k * self.rudder_area * self.ship_speed ** 2
+
+    def _build(self, t0: float) -> None:
+        if self.wind_model == "force_model":   # unit-variance gusts scaled by sigma_N
+            self._gust = BandLimitedWhiteNoise(self.gust_sample_time, self.gust_sample_time,
+                                               self.effective_gust_seed, t0)
+        else:
+            self._gust = BandLimitedWhiteNoise(self.gust_covariance, self.gust_sample_time,
+                                               self.effective_gust_seed, t0)
+        self._filter = None
+        self._spectral = None
+        if self.wave_model == "filter":
+            self._filter = WaveFilter(self.wave_gain, self.wave_damping_coefficient,
+                                      self.wave_stiffness_coefficient,
+                                      self.wave_filter_numerator, self.wave_noise_covariance,
+                                      self.wave_sample_time, self.effective_wave_seed, t0)
+        elif self.wave_model == "spectral":
+            self._spectral = waves_mod.SpectralWaves(
+                self.wave_spectrum, self.effective_significant_wave_height, self.wind_speed,
+                int(self.wave_components), self.effective_wave_seed, "centroid",
+                self.wave_frequency == "encounter")
+            self._spectral.reset(t0)
+        self._built = True
+
+    def _wave_gamma(self) -> float:
+        """Wave propagation direction relative to the heading (0 = following seas)."""
+        return _wrap(self.wave_direction + math.pi - self.heading)
+
+    def _evaluate(self, t_step_start: float, t: float) -> None:
+        n_delta = self.rudder_moment_derivative if self.ship_speed > 0 else math.inf
+        psi = float(self.heading)
+        out = {name: 0.0 for name in _OUTPUTS}
+
+        # wind (eq. 23-24 / chapter 5)
+        vr, phi = wind_mod.relative_wind(self.wind_speed, self.wind_direction, psi,
+                                         self.ship_speed)
+        out["relative_wind_speed"], out["relative_wind_angle"] = vr, phi
+        self._gust.value_at(t)
+        if self.wind_model == "equivalent_rudder":
+            d = self.wind_equivalent_rudder + self._gust.value   # ch. 5: mean + white noise
+            out["wind_rudder"] = d
+            out["wind_yaw_moment"] = d * n_delta if math.isfinite(n_delta) else 0.0
+        elif self.wind_model == "force_model":
+            X, Y, N = wind_mod.wind_loads(vr, phi, self.rho_air, self.frontal_windage_area,
+                                          self.lateral_windage_area, self.ship_length)  # eq. 23
+            sN = wind_mod.gust_moment_std(vr, phi, self.wind_speed, self.rho_air,
+                                          self.lateral_windage_area, self.ship_length)  # eq. 24
+            N = N + sN * self._gust.normal
+            out["wind_force_x"], out["wind_force_y"], out["wind_yaw_moment"] = X, Y, N
+            out["wind_rudder"] = N / n_delta                                             # eq. 36
+
+        # waves
+        if self._filter is not None:
+            out["heading_disturbance"] = self._filter.output_at(t)                      # eq. 54
+        elif self._spectral is not None:
+            gamma = self._wave_gamma()
+            self._spectral.set_conditions(t_step_start, gamma, self.ship_speed)
+            out["wave_elevation"] = self._spectral.elevation(t)                         # eq. 34
+            N = self._spectral.yaw_moment(t, gamma, self.ship_length, self.ship_breadth,
+                                          self.ship_draft, self.rho_water)              # eq. 35
+            out["wave_yaw_moment"] = N
+            out["wave_rudder"] = N / n_delta                                             # eq. 36
+
+        # current (eq. 25)
+        vn, ve = current_mod.current_velocity_ned(self.current_speed, self.current_direction)
+        out["current_velocity_north"], out["current_velocity_east"] = vn, ve
+        if self.current_speed > 0:
+            X, Y, N = current_mod.current_loads(self.current_speed, self.current_direction,
+                                                psi, self.rho_water, self.ship_length,
+                                                self.ship_breadth, self.ship_draft)
+            out["current_force_x"], out["current_force_y"] = X, Y
+            out["current_yaw_moment"] = N
+            out["current_rudder"] = N / n_delta
+
+        out["disturbance_rudder"] = out["wind_rudder"] + out["wave_rudder"] + out["current_rudder"]
+        for name, val in out.items():
+            setattr(self, name, float(val))
+
+    # ------------------------------------------------------------------ protocol
+    def initialize(self, t0: float) -> None:
+        self.validate()
+        self.time = float(t0)
+        self._build(self.time)
+        self._evaluate(self.time, self.time)
+
+    def advance(self, t: float, h: float) -> None:
+        if not self._built:
+            raise RuntimeError("initialize() must be called before advance()")
+        if not (h >= 0) or not math.isfinite(h):
+            raise ValueError(f"step h must be finite and >= 0, got {h!r}")
+        self._evaluate(float(t), float(t) + float(h))
+        self.time = float(t) + float(h)
+
+    def get_state(self) -> dict:
+        if not self._built:
+            raise RuntimeError("initialize() must be called before get_state()")
+        return {
+            "time": self.time,
+            "gust": self._gust.get_state(),
+            "wave_filter": None if self._filter is None else self._filter.get_state(),
+            "spectral": None if self._spectral is None else self._spectral.get_state(),
+            "outputs": {name: getattr(self, name) for name in _OUTPUTS},
+        }
+
+    def set_state(self, state: dict) -> None:
+        if not self._built:
+            self.validate()
+            self._build(float(state["time"]))
+        self.time = float(state["time"])
+        self._gust.set_state(state["gust"])
+        if self._filter is not None and state["wave_filter"] is not None:
+            self._filter.set_state(state["wave_filter"])
+        if self._spectral is not None and state["spectral"] is not None:
+            self._spectral.set_state(state["spectral"])
+        for name, val in state["outputs"].items():
+            setattr(self, name, float(val))

@@ -1,0 +1,197 @@
+"""Second-order wave filter of chapter 5 (eq. 54-55), integrated exactly.
+
+    y(s) = h(s) w(s)                                          (eq. 54)
+    h(s) = 0.4198 s / (s^2 + 0.3638 s + 0.3675)               (eq. 55, text)
+    h(s) = 0.4198   / (s^2 + 0.3638 s + 0.3675)               (listing, "Transfer Fcn3")
+
+i.e. ``h(s) = b s^m / (s^2 + a1 s + a0)`` with ``b = Kw = 0.4198``,
+``a1 = 2 zeta w0 = 0.3638``, ``a0 = w0^2 = 0.3675`` (w0 = 0.606 rad/s, zeta = 0.300) and
+``m = 1`` (``numerator = "s"``, default) or ``m = 0`` (``numerator = "constant"``).
+The driving noise ``w`` is the listing's band-limited white noise (Cov 1e-5, Ts 0.5).
+
+State space (controllable canonical form)::
+
+    x1' = x2,   x2' = -a0 x1 - a1 x2 + u,   y = b x2 ("s")  or  y = b x1 ("constant")
+
+Because the input is piecewise constant on the noise clock, the solution is exact
+(ZOH discretisation via ``expm`` of the augmented matrix ``[[A, B], [0, 0]]``).
+The filter keeps the state at the last noise-sample boundary and computes the output
+at any time ``t`` as ``x(t) = Phi(tau) x_k + Gamma(tau) u_k`` with
+``tau = t - t_k``; boundary states are only ever propagated by whole samples
+``Phi(Ts)``. The realisation at a given time is therefore the same whatever the host
+step (up to the rounding of ``tau``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import expm, solve_discrete_lyapunov
+
+from .noise import BandLimitedWhiteNoise
+
+#: Paper numbers (eq. 55 / listing "Transfer Fcn3").
+PAPER_GAIN = 0.4198
+PAPER_DAMPING_COEFFICIENT = 0.3638   # s^1 coefficient of the denominator (2 zeta w0)
+PAPER_STIFFNESS_COEFFICIENT = 0.3675  # s^0 coefficient of the denominator (w0^2)
+#: Listing "Band-Limited White Noise1".
+PAPER_NOISE_COVARIANCE = 1e-5
+PAPER_SAMPLE_TIME = 0.5
+PAPER_SEED = 23341
+
+NUMERATORS = ("s", "constant")
+#: A time within this fraction of Ts after a noise boundary is taken as on it.
+BOUNDARY_EPS = 1e-9
+
+
+def continuous_variance(intensity: float, gain: float, a1: float, a0: float,
+                        numerator: str = "s") -> float:
+    """Stationary output variance for continuous white noise of two-sided intensity q.
+
+    ``b s / (s^2 + a1 s + a0)``: ``q b^2 / (2 a1)``;
+    ``b / (s^2 + a1 s + a0)``:   ``q b^2 / (2 a1 a0)``.
+    (Simulink's "noise power" Cov is this q.)
+    """
+    if numerator == "s":
+        return intensity * gain ** 2 / (2.0 * a1)
+    if numerator == "constant":
+        return intensity * gain ** 2 / (2.0 * a1 * a0)
+    raise ValueError(f"numerator must be one of {NUMERATORS}, got {numerator!r}")
+
+
+def state_space(gain: float, a1: float, a0: float, numerator: str = "s"):
+    A = np.array([[0.0, 1.0], [-a0, -a1]])
+    B = np.array([0.0, 1.0])
+    if numerator == "s":
+        C = np.array([0.0, gain])
+    elif numerator == "constant":
+        C = np.array([gain, 0.0])
+    else:
+        raise ValueError(f"numerator must be one of {NUMERATORS}, got {numerator!r}")
+    return A, B, C
+
+
+def zoh(A: np.ndarray, B: np.ndarray, tau: float):
+    """Exact ZOH transition (Phi, Gamma) over ``tau`` from the augmented matrix."""
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = B
+    E = expm(M * tau)
+    return E[:n, :n].copy(), E[:n, n].copy()
+
+
+def discrete_variance(covariance: float, sample_time: float, gain: float, a1: float,
+                      a0: float, numerator: str = "s", time_averaged: bool = False,
+                      n_quad: int = 16) -> float:
+    """Exact stationary output variance for the ZOH-sampled (band-limited) noise.
+
+    The boundary states obey ``x_{k+1} = Phi x_k + Gamma u_k`` with
+    ``var(u_k) = covariance / sample_time``; ``P`` solves the discrete Lyapunov
+    equation ``P = Phi P Phi^T + Gamma Gamma^T var(u)``. At the sample instants the
+    output variance is ``C P C^T`` (what a run sampled at the noise boundaries should
+    match). With ``time_averaged=True`` it is averaged over the position ``tau`` in
+    the sample interval (Gauss-Legendre, ``n_quad`` nodes): what a run sampled at
+    times unrelated to the noise clock should match.
+    """
+    A, B, C = state_space(gain, a1, a0, numerator)
+    Phi, Gam = zoh(A, B, sample_time)
+    qu = covariance / sample_time
+    P = solve_discrete_lyapunov(Phi, np.outer(Gam, Gam) * qu)
+    if not time_averaged:
+        return float(C @ P @ C)
+    nodes, weights = np.polynomial.legendre.leggauss(n_quad)
+    total = 0.0
+    for xi, wi in zip(nodes, weights):
+        tau = 0.5 * sample_time * (xi + 1.0)
+        Ph, Ga = zoh(A, B, tau)
+        Pt = Ph @ P @ Ph.T + np.outer(Ga, Ga) * qu
+        total += 0.5 * wi * float(C @ Pt @ C)
+    return total
+
+
+class WaveFilter:
+    """``h(s)`` driven by :class:`BandLimitedWhiteNoise`, exact for the held input."""
+
+    _CACHE_LIMIT = 512
+
+    def __init__(self, gain: float = PAPER_GAIN,
+                 damping_coefficient: float = PAPER_DAMPING_COEFFICIENT,
+                 stiffness_coefficient: float = PAPER_STIFFNESS_COEFFICIENT,
+                 numerator: str = "s",
+                 noise_covariance: float = PAPER_NOISE_COVARIANCE,
+                 sample_time: float = PAPER_SAMPLE_TIME,
+                 seed: int = PAPER_SEED, t0: float = 0.0):
+        self.gain = float(gain)
+        self.a1 = float(damping_coefficient)
+        self.a0 = float(stiffness_coefficient)
+        self.numerator = numerator
+        self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, numerator)
+        self.noise = BandLimitedWhiteNoise(noise_covariance, sample_time, seed, t0)
+        self.sample_time = self.noise.sample_time
+        self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self.Phi_Ts, self.Gamma_Ts = zoh(self.A, self.B, self.sample_time)
+        self.reset(t0)
+
+    # -- helpers ------------------------------------------------------------------
+    def _transition(self, tau: float):
+        key = round(tau, 12)
+        hit = self._cache.get(key)
+        if hit is None:
+            if len(self._cache) >= self._CACHE_LIMIT:
+                self._cache.clear()
+            hit = zoh(self.A, self.B, key)
+            self._cache[key] = hit
+        return hit
+
+    def reset(self, t0: float = 0.0) -> None:
+        """Zero state at ``t0`` (Simulink's transfer functions start at rest)."""
+        self.noise.reset(t0)
+        self.x_k = np.zeros(2)     # state at the start of noise sample k
+        self.output = 0.0
+        self.state_now = self.x_k.copy()
+
+    def continuous_variance(self) -> float:
+        return continuous_variance(self.noise.covariance, self.gain, self.a1, self.a0,
+                                   self.numerator)
+
+    def discrete_variance(self, time_averaged: bool = False) -> float:
+        return discrete_variance(self.noise.covariance, self.sample_time, self.gain,
+                                 self.a1, self.a0, self.numerator, time_averaged)
+
+    # -- evaluation ---------------------------------------------------------------
+    def output_at(self, t: float) -> float:
+        """Output at time ``t`` (must not be earlier than the current noise sample)."""
+        noise = self.noise
+        k_target = noise.index_at(t)
+        if k_target < noise.k:
+            raise ValueError(f"time {t} is before the current noise sample "
+                             f"(k = {noise.k}); restore a saved state instead")
+        Phi, Gam = self.Phi_Ts, self.Gamma_Ts
+        x = self.x_k
+        while noise.k < k_target:
+            x = Phi @ x + Gam * noise.value   # whole sample with u_k held
+            noise.step()
+        self.x_k = x
+        tau = t - noise.sample_start()
+        if tau <= BOUNDARY_EPS * self.sample_time:
+            xt = x
+        else:
+            Ph, Ga = self._transition(tau)
+            xt = Ph @ x + Ga * noise.value
+        self.state_now = xt
+        self.output = float(self.C @ xt)
+        return self.output
+
+    # -- state --------------------------------------------------------------------
+    def get_state(self) -> dict:
+        return {"x_k": [float(v) for v in self.x_k], "output": self.output,
+                "state_now": [float(v) for v in self.state_now],
+                "noise": self.noise.get_state()}
+
+    def set_state(self, state: dict) -> None:
+        self.x_k = np.array(state["x_k"], dtype=float)
+        self.output = float(state["output"])
+        self.state_now = np.array(state["state_now"], dtype=float)
+        self.noise.set_state(state["noise"])
+
