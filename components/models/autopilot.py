@@ -27,6 +27,10 @@ The inputs used at an instant are those held over the host step that ends there
 (protocol: inputs are held over a step).
 
 Choices where the paper is silent (see also docs of the parameters in VARIABLES):
+* Default base gains are the Simulink listing's (gain_source = "direct"): with them the
+  closed loop reproduces the paper's chapter-5 numbers (J 4275 vs 4430 at 8 s, 5211 vs
+  6128 at 6 s, measured). Eq. 46 with the plant's K = 0.08, T = 39.09 and rho = 2 gives a
+  bang-bang limit cycle at a 6 or 8 s steering step (discrete loop poles 1.06 / 1.23).
 * The fuzzy inputs are the error after g(e) (the text: "the course error and its rate,
   which has been processed by nonlinear function, as inputs"), in degrees.
 * Fuzzy outputs scale the gains "relative" by default with authority 0.5: read raw,
@@ -85,8 +89,10 @@ class NfadAutopilot:
            "controller: pid | fuzzy_pid | nf (fuzzy PID + g(e)) | nd (fuzzy PID + h(u)) | nfad (both)"),
         _p("steering_step", "real", "s", 8.0,
            "steering interval: the order changes only every steering_step (chapter 5: 6 s or 8 s); 0 = every host step"),
-        _p("gain_source", "string", "", "gain_shaping",
-           "base PID gains: gain_shaping (eq. 46 from design_K, design_T, rho, epsilon) | direct (kp, ki, kd)"),
+        _p("gain_source", "string", "", "direct",
+           "base PID gains: direct (kp, ki, kd; default = the Simulink listing's gains, which reproduce "
+           "the paper's chapter-5 figures) | gain_shaping (eq. 46 from design_K, design_T, rho, epsilon; "
+           "with K = 0.08 and an 8 s steering step this loop limit-cycles, docs/paper-choices.md)"),
         _p("design_K", "real", "1/s", 0.08, "Nomoto gain K used by eq. 45-46"),
         _p("design_T", "real", "s", 39.09, "Nomoto time constant T used by eq. 45-46"),
         _p("rho", "real", "1", 2.0, "proportional offset rho of eq. 46 (chapter 5: 2)"),

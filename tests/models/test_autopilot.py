@@ -22,7 +22,7 @@ def test_gain_shaping_numbers():
     # eq. 45 (rho = 0) for K = 0.31, T = 64.53 is the listing's block
     assert gain_shaping(0.31, 64.53, 0.0, 0.001) == pytest.approx(tuple(LISTING_GAINS))
     assert LISTING_GAINS.kp == pytest.approx(1.0752688) and LISTING_GAINS.kd == pytest.approx(69.387097)
-    ap = NfadAutopilot()
+    ap = NfadAutopilot(gain_source="gain_shaping")
     assert ap.base_gains() == pytest.approx(tuple(g))
     ap.gain_source = "direct"
     assert ap.base_gains() == pytest.approx(tuple(LISTING_GAINS))
@@ -102,7 +102,7 @@ def test_steering_step_zero_acts_every_host_step():
 
 
 def test_unchanged_order_still_counts():
-    ap = NfadAutopilot(mode="pid", rudder_limit=1 * DEG)
+    ap = NfadAutopilot(gain_source="gain_shaping", mode="pid", rudder_limit=1 * DEG)
     ap.heading_setpoint = 40 * DEG  # saturates: the order stays at the limit
     ap.initialize(0.0)
     for i in range(10):
@@ -116,7 +116,7 @@ def test_pid_mode_ignores_fuzzy_and_tanh():
     e0, e1 = 0.05, 0.03
     outs = []
     for extra in ({}, {"w1": 0.3, "w2": 0.2, "fuzzy_scaling": "raw", "fuzzy_kp_authority": 1.0}):
-        ap = NfadAutopilot(mode="pid", **extra)
+        ap = NfadAutopilot(gain_source="gain_shaping", mode="pid", **extra)
         ap.heading_setpoint = e0
         ap.initialize(0.0)
         kp, ki, kd = gain_shaping()
@@ -133,7 +133,7 @@ def test_pid_mode_ignores_fuzzy_and_tanh():
 
 def test_nfad_hand_computation():
     e0, e1 = 0.1, 0.06  # rad
-    ap = NfadAutopilot(mode="nfad")
+    ap = NfadAutopilot(gain_source="gain_shaping", mode="nfad")
     ap.heading_setpoint = e0
     ap.initialize(0.0)
     fz = FuzzyGainScheduler()
@@ -161,7 +161,7 @@ def test_nfad_hand_computation():
     assert ap.rudder_order == pytest.approx(max(min(math.tanh(0.8 * u1), 35 * DEG), -35 * DEG))
     # nf: g only; nd: h only
     for mode, g, hh in (("nf", True, False), ("nd", False, True), ("fuzzy_pid", False, False)):
-        a = NfadAutopilot(mode=mode)
+        a = NfadAutopilot(gain_source="gain_shaping", mode=mode)
         a.heading_setpoint = e0
         a.initialize(0.0)
         s = math.tanh(0.9 * e0) if g else e0
@@ -171,7 +171,7 @@ def test_nfad_hand_computation():
 
 
 def test_raw_scaling_adds_fuzzy_outputs():
-    ap = NfadAutopilot(mode="fuzzy_pid", fuzzy_scaling="raw")
+    ap = NfadAutopilot(gain_source="gain_shaping", mode="fuzzy_pid", fuzzy_scaling="raw")
     ap.heading_setpoint = 0.0
     ap.initialize(0.0)
     kp0, ki0, kd0 = gain_shaping()
@@ -182,7 +182,7 @@ def test_raw_scaling_adds_fuzzy_outputs():
 
 
 def test_yaw_rate_derivative():
-    ap = NfadAutopilot(mode="nf", derivative_source="yaw_rate", fuzzy_kp_authority=0.0,
+    ap = NfadAutopilot(gain_source="gain_shaping", mode="nf", derivative_source="yaw_rate", fuzzy_kp_authority=0.0,
                        fuzzy_ki_authority=0.0, fuzzy_kd_authority=0.0)
     ap.heading_setpoint = 0.2
     ap.yaw_rate = 0.01
@@ -193,7 +193,7 @@ def test_yaw_rate_derivative():
 
 
 def test_heading_error_wrapped():
-    ap = NfadAutopilot(mode="pid")
+    ap = NfadAutopilot(gain_source="gain_shaping", mode="pid")
     ap.heading_setpoint = 170 * DEG
     ap.heading_measured = -170 * DEG
     ap.initialize(0.0)
@@ -278,3 +278,8 @@ def test_variables_table():
     for v in NfadAutopilot.VARIABLES:  # outputs keep their declared types
         val = getattr(ap, v["name"])
         assert isinstance(val, {"real": float, "integer": int, "string": str}[v["type"]]), v["name"]
+
+
+def test_default_base_gains_are_the_listing_gains():
+    """The default reproduces the paper's chapter-5 loop (docs/paper-choices.md)."""
+    assert NfadAutopilot().base_gains() == pytest.approx(tuple(LISTING_GAINS))
