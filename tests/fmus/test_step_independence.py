@@ -1,0 +1,84 @@
+"""Results must not depend on the host's communication step (issue: steps 0.05, 0.1,
+0.5 and 1.0 s). Inputs change only at multiples of every step, so any difference is
+the FMU's own doing. Stated tolerances:
+
+* ShipPlant: 1e-9 rad on heading, 1e-9 rad/s on yaw rate, 1e-6 m on position (the
+  internal RK4 grid is the same 0.05 s for all four steps: rounding only);
+* Disturbances: 1e-12 (exact ZOH solution, noise on its own clock);
+* NfadAutopilot: identical rudder orders, J and operation counts.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from tests.fmus.host import Instance
+
+DEG = math.pi / 180.0
+STEPS = (0.05, 0.1, 0.5, 1.0)
+STOP = 120.0
+
+
+def simulate(path, h, start, schedule, outputs):
+    """Run to STOP at step h; sample the outputs every 1 s. schedule(t) -> inputs."""
+    fmu = Instance(path, f"step_{h}")
+    try:
+        fmu.initialize(start)
+        samples = {0: fmu.get_many(outputs)}
+        n = round(STOP / h)
+        per_second = round(1.0 / h)
+        for k in range(n):
+            t = k * h
+            for name, value in schedule(t).items():
+                fmu.set(name, value)
+            fmu.slave.doStep(t, h)
+            if (k + 1) % per_second == 0:
+                samples[(k + 1) // per_second] = fmu.get_many(outputs)
+        return samples
+    finally:
+        fmu.close()
+
+
+def largest_differences(path, start, schedule, outputs):
+    runs = {h: simulate(path, h, start, schedule, outputs) for h in STEPS}
+    reference = runs[STEPS[0]]
+    worst = [0.0] * len(outputs)
+    for h, samples in runs.items():
+        assert samples.keys() == reference.keys()
+        for second, values in samples.items():
+            for i, (a, b) in enumerate(zip(values, reference[second])):
+                worst[i] = max(worst[i], abs(a - b))
+    return dict(zip(outputs, worst))
+
+
+def test_ship_plant(built_fmus):
+    def schedule(t):  # +-15 deg rudder, switching every 10 s
+        return {"rudder_order": 15 * DEG * (1 if int(t // 10) % 2 == 0 else -1)}
+    worst = largest_differences(built_fmus["ShipPlant"], {}, schedule,
+                                ["heading", "yaw_rate", "rudder_angle", "position_north", "position_east"])
+    print("ShipPlant largest differences over steps", STEPS, worst)
+    assert worst["heading"] < 1e-9 and worst["yaw_rate"] < 1e-9 and worst["rudder_angle"] < 1e-9
+    assert worst["position_north"] < 1e-6 and worst["position_east"] < 1e-6
+
+
+@pytest.mark.parametrize("wave_model", ["filter", "spectral"])
+def test_disturbances(built_fmus, wave_model):
+    def schedule(t):
+        return {"heading": (50 + 10 * (int(t // 10) % 3)) * DEG}
+    worst = largest_differences(built_fmus["Disturbances"], {"wave_model": wave_model}, schedule,
+                                ["disturbance_rudder", "heading_disturbance", "wave_elevation"])
+    print("Disturbances", wave_model, "largest differences", worst)
+    assert max(worst.values()) < 1e-12
+
+
+@pytest.mark.parametrize("steering_step", [6.0, 8.0])
+def test_autopilot(built_fmus, steering_step):
+    def schedule(t):  # measured heading held on 2 s intervals (a multiple of every step)
+        j = math.floor(t / 2.0 + 1e-9)
+        return {"heading_measured": 0.5 * math.sin(0.05 * 2 * j)}
+    worst = largest_differences(built_fmus["NfadAutopilot"],
+                                {"heading_setpoint": 50 * DEG, "steering_step": steering_step}, schedule,
+                                ["rudder_order", "energy_J", "steering_operations", "rudder_order_changes"])
+    print("NfadAutopilot", steering_step, "largest differences", worst)
+    assert max(worst.values()) == 0.0
