@@ -291,6 +291,10 @@ class NfadAutopilot:
             setattr(self, k, float(state[k]))
         self._ensure_scheduler()
 
+    def on_parameters_changed(self):
+        """A tunable parameter changed during the run (e.g. mode pid -> nfad)."""
+        self._ensure_scheduler()
+
     # ------------------------------------------------------------------ internals
     def _ensure_scheduler(self):
         if self.mode in _FUZZY_MODES:
@@ -366,3 +370,15 @@ class NfadAutopilot:
             self.rudder_order_changes += 1
         self.rudder_travel += abs(d - prev)
         self.energy_J += (d * _DEG) ** 2  # chapter 5: J = sum_k delta(k)^2, degrees
+
+
+# The steering-instant grid and the fuzzy universes are built at initialization: those
+# parameters are fixed (settable until initialization ends); the rest is read at every
+# steering instant and stays tunable.
+_CHOICES = {"mode": MODES, "gain_source": GAIN_SOURCES, "fuzzy_scaling": FUZZY_SCALINGS,
+            "derivative_source": DERIVATIVE_SOURCES}
+for _v in NfadAutopilot.VARIABLES:
+    if _v["name"] in ("steering_step", "fuzzy_resolution"):
+        _v["variability"] = "fixed"
+    if _v["name"] in _CHOICES:
+        _v["choices"] = _CHOICES[_v["name"]]

@@ -177,6 +177,20 @@ _NONNEGATIVE = ("gust_covariance", "wind_speed", "wave_noise_covariance", "curre
 _POSITIVE = ("gust_sample_time", "wave_sample_time", "ship_length", "ship_breadth",
              "ship_draft", "rudder_area", "rho_water", "rho_air",
              "wave_damping_coefficient", "wave_stiffness_coefficient")
+# Parameters that shape the random processes and wave models built in initialize():
+# fixed (settable until initialization ends), so that tuning them later cannot be a
+# silent no-op. The others are read at every step and stay tunable.
+_BUILT_AT_INITIALIZATION = (
+    "wind_model", "gust_covariance", "gust_sample_time", "wave_model", "wave_filter_numerator",
+    "wave_noise_covariance", "wave_sample_time", "wave_gain", "wave_damping_coefficient",
+    "wave_stiffness_coefficient", "wave_spectrum", "sea_state", "significant_wave_height",
+    "wave_components", "wave_frequency", "seed", "gust_seed", "wave_seed")
+for _v in VARIABLES:
+    if _v["name"] in _BUILT_AT_INITIALIZATION:
+        _v["variability"] = "fixed"
+    if _v["name"] in _STRING_CHOICES:
+        _v["choices"] = _STRING_CHOICES[_v["name"]]
+
 _OUTPUTS = [v["name"] for v in VARIABLES if v["kind"] == _O]
 
 

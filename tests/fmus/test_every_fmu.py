@@ -246,3 +246,43 @@ def test_instantiate_and_free_many_times(built_fmus, name):
         fmu.initialize(EXERCISE[name]["inputs"])
         fmu.slave.doStep(0.0, 0.1)
         fmu.close()
+
+
+@pytest.mark.parametrize("name,variable,value", [
+    ("Disturbances", "sea_state", 6), ("Disturbances", "seed", 7),
+    ("NfadAutopilot", "steering_step", 6.0), ("ShipPlant", "plant_model", "state_space")])
+def test_fixed_parameters_are_refused_after_initialization(built_fmus, name, variable, value):
+    """Parameters built into the model at initialization cannot be tuned later (no silent no-op)."""
+    fmu = Instance(built_fmus[name], f"fixed_{name}_{variable}")
+    try:
+        fmu.initialize(EXERCISE[name]["inputs"])
+        before = fmu.get(variable)
+        assert status_of(fmu.set, variable, value) == ERROR
+        assert fmu.get(variable) == before
+        assert any("fixed parameter" in m[2] and variable in m[2] for m in messages(fmu.name, ERROR))
+    finally:
+        fmu.close()
+
+
+def test_tunable_parameter_takes_effect_during_the_run(built_fmus):
+    """Switching the autopilot from pid to nfad mid-run changes the next order."""
+    runs = []
+    for switch in (False, True):
+        fmu = Instance(built_fmus["NfadAutopilot"], f"tune_{switch}")
+        try:
+            fmu.initialize({"mode": "pid", "heading_setpoint": 50 * DEG, "heading_measured": 0.0})
+            for k in range(160):
+                if switch and k == 80:
+                    fmu.set("mode", "nfad")
+                fmu.slave.doStep(k * 0.1, 0.1)
+            runs.append(fmu.get("rudder_order"))
+        finally:
+            fmu.close()
+    assert runs[0] != runs[1]
+
+
+def test_variables_doc_is_up_to_date():
+    import subprocess
+    run = subprocess.run([sys.executable, "tools/variables_doc.py", "--check"], capture_output=True,
+                         text=True, cwd=str(__import__("pathlib").Path(__file__).resolve().parents[2]))
+    assert run.returncode == 0, run.stdout + run.stderr

@@ -263,7 +263,8 @@ def test_variables_table():
     names = [v["name"] for v in NfadAutopilot.VARIABLES]
     assert len(names) == len(set(names))
     for v in NfadAutopilot.VARIABLES:
-        assert set(v) == {"name", "kind", "type", "unit", "description", "start"}
+        assert {"name", "kind", "type", "unit", "description", "start"} <= set(v) <= {
+            "name", "kind", "type", "unit", "description", "start", "variability", "choices"}
         assert v["kind"] in {"parameter", "input", "output"}
         assert v["type"] in {"real", "integer", "string"}
         assert getattr(ap, v["name"]) == v["start"]

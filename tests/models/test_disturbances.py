@@ -149,7 +149,8 @@ def test_variables_table():
     assert len(names) == len(set(names))
     d = Disturbances()
     for v in VARIABLES:
-        assert set(v) == {"name", "kind", "unit", "description", "start"}
+        assert {"name", "kind", "unit", "description", "start"} <= set(v) <= {
+            "name", "kind", "unit", "description", "start", "variability", "choices"}
         assert v["kind"] in kinds and v["description"]
         assert getattr(d, v["name"]) == v["start"]
     for required in ("wind_model", "wind_equivalent_rudder", "gust_covariance",
