@@ -36,6 +36,9 @@ LOGGED = [("ship", "heading"), ("ship", "heading_measured"), ("ship", "rudder_an
           ("disturbances", "disturbance_rudder"), ("disturbances", "heading_disturbance")]
 
 
+LAST_RUN: dict = {}  # what the latest main() computed (for tests and scripts)
+
+
 class Unit:
     def __init__(self, path: Path, name: str):
         self.md = fmpy.read_model_description(str(path))
@@ -133,6 +136,8 @@ def main(argv=None) -> int:
     print(f"results: {csv_path}")
     for key, value in metrics.items():
         print(f"{key:>26}: {value:.6g}")
+    LAST_RUN.clear()
+    LAST_RUN.update(metrics=metrics, rows=rows, csv=csv_path)
     try:
         import matplotlib
         matplotlib.use("Agg")
