@@ -137,13 +137,22 @@ typedef struct {
     fmi2Status (*GetStringStatus)(fmi2Component, const fmi2StatusKind, fmi2String *);
 } InnerApi;
 
-/* The only globals: the loaded inner library (handle + resolved functions)
- * and its load error text.  Written exactly once under pthread_once, only
- * read afterwards. */
-static pthread_once_t g_load_once = PTHREAD_ONCE_INIT;
+/* The only globals: the loaded inner library (handle + resolved functions),
+ * its load error text, and how many instances use it; all under g_lock.
+ *
+ * The inner is dlclose'd when its last instance is freed. It must not stay
+ * loaded until the process exits: its destructor (pythonfmu's
+ * finalizePythonInterpreter) would then run after a Python host has
+ * finalized its interpreter, and corrupts the heap ("corrupted
+ * double-linked list", measured in 3 of 12 fmpy runs). Plain pythonfmu is
+ * unloaded by the host's dlclose at fmi2FreeInstance; this keeps that
+ * timing. After an instance died (fmi2Fatal) the inner is never unloaded. */
+static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
 static void *g_inner_handle = NULL;
 static InnerApi g_inner;
 static int g_inner_ok = 0;
+static int g_live_instances = 0;
+static int g_keep_loaded = 0;
 static char g_load_error[4096];
 
 /* ------------------------------------------------------------------------- */
@@ -364,10 +373,36 @@ static void load_inner(void)
     g_inner_ok = 1;
 }
 
-static int ensure_loaded(void)
+/* Load the inner if needed and count one more user of it (caller: release). */
+static int acquire_inner(void)
 {
-    pthread_once(&g_load_once, load_inner);
-    return g_inner_ok;
+    int ok;
+    pthread_mutex_lock(&g_lock);
+    if (g_inner_handle == NULL) {
+        g_inner_ok = 0;
+        g_load_error[0] = '\0';
+        load_inner();
+    }
+    ok = g_inner_ok;
+    if (ok)
+        g_live_instances++;
+    pthread_mutex_unlock(&g_lock);
+    return ok;
+}
+
+/* One user fewer; unload the inner when nobody uses it any more. */
+static void release_inner(void)
+{
+    pthread_mutex_lock(&g_lock);
+    if (g_live_instances > 0)
+        g_live_instances--;
+    if (g_live_instances == 0 && !g_keep_loaded && g_inner_handle != NULL) {
+        dlclose(g_inner_handle);
+        g_inner_handle = NULL;
+        g_inner_ok = 0;
+        memset(&g_inner, 0, sizeof g_inner);
+    }
+    pthread_mutex_unlock(&g_lock);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -442,13 +477,14 @@ SHIM_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     ShimInstance *s;
     fmi2Status failure;
 
-    if (!ensure_loaded()) {
+    if (!acquire_inner()) {
         host_log(functions, instanceName, fmi2Fatal, NULL, g_load_error);
         return NULL;
     }
     s = (ShimInstance *)calloc(1, sizeof *s);
     if (s == NULL) {
         host_log(functions, instanceName, fmi2Fatal, NULL, "out of memory");
+        release_inner();
         return NULL;
     }
     if (functions != NULL)
@@ -469,6 +505,7 @@ SHIM_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
         shim_log(s, failure, "fmi2Instantiate: the Python slave could not be instantiated");
         free(s->name);
         free(s);
+        release_inner();
         return NULL;
     }
     return (fmi2Component)s;
@@ -483,13 +520,19 @@ SHIM_EXPORT void fmi2FreeInstance(fmi2Component c)
         /* Deliberate leak: after fmi2Fatal pythonfmu has already released the
          * slave's Python objects, and its fmi2FreeInstance would touch them
          * again (use-after-free).  The inner component keeps a pointer to
-         * s->own and s, so the shim struct is leaked together with it. */
+         * s->own and s, so the shim struct is leaked together with it, and
+         * the inner library stays loaded for good. */
+        pthread_mutex_lock(&g_lock);
+        g_keep_loaded = 1;
+        pthread_mutex_unlock(&g_lock);
+        release_inner();
         return;
     }
     s->worst = fmi2OK;
     g_inner.FreeInstance(s->inner);
     free(s->name);
     free(s);
+    release_inner();
 }
 
 SHIM_EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn,
