@@ -24,8 +24,10 @@ def _unit_definitions(used: set[str]) -> Element:
     return node
 
 
-def complete(root: Element, specs: list[VariableSpec]) -> Element:
-    """Add units, ranges and InitialUnknowns to a pythonfmu modelDescription tree."""
+def complete(root: Element, specs: list[VariableSpec], feedthrough=None) -> Element:
+    """Add units, ranges, output dependencies and InitialUnknowns to a pythonfmu
+    modelDescription tree. ``feedthrough``: {output: [inputs it depends on directly]}
+    (outputs not named depend on no input); None: leave dependencies undeclared."""
     by_name = {s.name: s for s in specs}
     variables = root.find("ModelVariables")
     used_units = set()
@@ -57,6 +59,13 @@ def complete(root: Element, specs: list[VariableSpec]) -> Element:
         position = children.index(root.find("CoSimulation")) + 1
         root.insert(position, _unit_definitions(used_units))
     structure = root.find("ModelStructure")
+    if feedthrough is not None:
+        index_of = {sv.get("name"): i for i, sv in enumerate(variables.findall("ScalarVariable"), start=1)}
+        names = {i: n for n, i in index_of.items()}
+        for unknown in structure.findall("Outputs/Unknown"):
+            output = names[int(unknown.get("index"))]
+            inputs = feedthrough.get(output, [])
+            unknown.set("dependencies", " ".join(str(index_of[i]) for i in inputs))
     if initial_unknowns:
         node = SubElement(structure, "InitialUnknowns")
         for index in initial_unknowns:

@@ -80,6 +80,7 @@ class _SlaveMethods:
         self._spec_by_name = {s.name: s for s in self.specs}
         self._phase = "instantiated"  # -> "initialization" -> "stepping" | "failed"
         self._start_time = 0.0
+        self._warned = set()
         for spec in self.specs:
             self.register_variable(self._variable(spec))
 
@@ -136,6 +137,9 @@ class _SlaveMethods:
     def log_error(self, message: str) -> None:
         self.log(escape_percent(message), Fmi2Status.error)
 
+    def log_warning(self, message: str) -> None:
+        self.log(escape_percent(message), Fmi2Status.warning)
+
     def log_info(self, message: str) -> None:
         self.log(escape_percent(message), Fmi2Status.ok)
 
@@ -161,6 +165,8 @@ class _SlaveMethods:
         def initialize():
             self.model.initialize(self._start_time)
             self._phase = "stepping"
+            for warning in getattr(self.model, "warnings", lambda: [])():
+                self.log_warning(f"{self.instance_name}: {warning}")
         self._guarded("exit_initialization_mode", initialize)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
@@ -174,6 +180,11 @@ class _SlaveMethods:
             return False
 
         def step():
+            check = getattr(self.model, "step_warning", None)
+            warning = check(step_size) if check is not None else None
+            if warning and warning not in self._warned:  # once per instance and message
+                self._warned.add(warning)
+                self.log_warning(f"{self.instance_name}: {warning}")
             self.model.advance(current_time, step_size)
             return True
         return bool(self._guarded(f"do_step at t = {current_time!r}", step, failure=False))
@@ -243,4 +254,5 @@ class _SlaveMethods:
     # ------------------------------------------------------------------ modelDescription
     def to_xml(self, model_options=dict()):
         root = Fmi2Slave.to_xml(self, model_options)
-        return model_description.complete(root, self.specs)
+        return model_description.complete(root, self.specs,
+                                          getattr(self.model, "DIRECT_FEEDTHROUGH", None))

@@ -83,6 +83,8 @@ def _o(name, type_, unit, start, description):
 class NfadAutopilot:
     """Fuzzy-PID heading autopilot with nonlinear feedback g(e) and decoration h(u)."""
 
+    DIRECT_FEEDTHROUGH: dict = {}  # the order is held; no output follows an input directly
+
     VARIABLES = [
         # --- parameters
         _p("mode", "string", "", "nfad",

@@ -20,9 +20,10 @@ Paper mapping (MSc paper, section 2.3 and chapter 5, Simulink listing "backstep5
 * ``wave_model = "spectral"`` (eq. 26-36): equal-energy components of the ITTC or
   China coastal spectrum; elevation, yaw moment (eq. 35) and its equivalent rudder
   (eq. 36), which is added to ``disturbance_rudder``.
-* Current (eq. 25): loads from the current relative to the heading; the moment's
-  equivalent rudder is added to ``disturbance_rudder``; the velocity components are
-  outputs for kinematic plants.
+* Current (eq. 25): loads from the current relative to the heading and the velocity
+  components (outputs for kinematic plants); the moment's equivalent rudder is added
+  to ``disturbance_rudder`` only with ``current_moment_in_rudder`` (off by default, so
+  that a plant using the velocity does not count the current twice).
 
 Random streams: ``gust_seed`` (default ``seed``) drives the gusts, ``wave_seed``
 (default ``seed + 1``) drives the wave-filter noise or the spectral phases. The listing
@@ -60,8 +61,10 @@ VARIABLES = [
     # --- wind
     dict(name="wind_model", kind=_P, unit="", start="equivalent_rudder",
          description="'equivalent_rudder' (chapter 5), 'force_model' (eq. 23-24) or 'off'"),
-    dict(name="wind_equivalent_rudder", kind=_P, unit="rad", start=math.radians(0.95),
-         description="mean-wind equivalent rudder angle (text 0.95 deg; listing 3*3.14/180)"),
+    dict(name="wind_equivalent_rudder", kind=_P, unit="rad", start=math.radians(-0.95),
+         description="mean-wind equivalent rudder angle (text 0.95 deg for Beaufort 6 from 100 deg at "
+                     "course 50 deg, no sign given; -0.95 deg = the sign the force model gives for that "
+                     "wind in this convention; listing +3*3.14/180)"),
     dict(name="gust_covariance", kind=_P, unit="rad2.s", start=1e-4,
          description="gust noise power Cov of the band-limited white noise (sample var Cov/Ts)"),
     dict(name="gust_sample_time", kind=_P, unit="s", start=0.5,
@@ -102,6 +105,10 @@ VARIABLES = [
          description="current speed V_C"),
     dict(name="current_direction", kind=_P, unit="rad", start=0.0,
          description="direction the current flows TOWARDS, clockwise from north"),
+    dict(name="current_moment_in_rudder", kind=_P, unit="", start=False, variability="fixed",
+         description="add the eq. 25 current yaw moment (as an equivalent rudder) to disturbance_rudder; "
+                     "off by default: a uniform current drifts a ship (current_velocity_* -> the plant's "
+                     "kinematics) without turning it, and counting both would count the current twice"),
     # --- randomness
     dict(name="seed", kind=_P, unit="", start=23341,
          description="master seed (listing: 23341)"),
@@ -202,6 +209,20 @@ class Disturbances:
     """Wind + waves + current; see the module docstring and :data:`VARIABLES`."""
 
     VARIABLES = VARIABLES
+    # every output is computed at the end of a step from the heading held over it: no
+    # output depends directly on the input (no algebraic loop with the ship plant)
+    DIRECT_FEEDTHROUGH: dict = {}
+
+    def step_warning(self, h: float):
+        """A host step longer than a noise sample time changes what a plant sees."""
+        shortest = min(self.gust_sample_time if self.wind_model != "off" else math.inf,
+                       self.wave_sample_time if self.wave_model == "filter" else math.inf)
+        if h > shortest * (1 + 1e-9):
+            return (f"the communication step {h:g} s is longer than the noise sample time "
+                    f"{shortest:g} s: a plant then sees one noise sample held for the whole step, "
+                    f"and the disturbance it integrates grows by about h/Ts = {h / shortest:.3g} "
+                    f"(use a step <= {shortest:g} s)")
+        return None
 
     def __init__(self, **values):
         for v in VARIABLES:
@@ -226,7 +247,7 @@ class Disturbances:
                     or not math.isfinite(val) or val != int(val):
                 raise ParameterError(name, val, "expected an integer")
         for v in VARIABLES:
-            if v["kind"] == _O or isinstance(v["start"], str) or v["name"] in _INTEGERS:
+            if v["kind"] == _O or isinstance(v["start"], (str, bool)) or v["name"] in _INTEGERS:
                 continue
             val = getattr(self, v["name"])
             if isinstance(val, bool) or not isinstance(val, (int, float)):
@@ -351,7 +372,8 @@ class Disturbances:
             out["current_yaw_moment"] = N
             out["current_rudder"] = N / n_delta
 
-        out["disturbance_rudder"] = out["wind_rudder"] + out["wave_rudder"] + out["current_rudder"]
+        out["disturbance_rudder"] = out["wind_rudder"] + out["wave_rudder"] + \
+            (out["current_rudder"] if self.current_moment_in_rudder else 0.0)
         for name, val in out.items():
             setattr(self, name, float(val))
 

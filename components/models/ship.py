@@ -17,6 +17,17 @@ from .errors import ParameterError
 from .ship_dynamics import NONLINEAR_TERMS, nomoto_yaw_acceleration
 from .steering_gear import rudder_after, rudder_rate
 
+def linearised_nomoto(K: float, T: float, alpha: float, nonlinear_term: str) -> tuple[float, float]:
+    """(K, T) of the Nomoto model linearised at r = 0, nonlinear term included."""
+    if nonlinear_term == "listing":  # T r' = K delta - (2 - K alpha) r + ...
+        return K / (2.0 - K * alpha), T / (2.0 - K * alpha)
+    if nonlinear_term == "text":  # T r' = K delta - K alpha r - ...  (eq. 39)
+        if K * alpha <= 0.0:
+            return math.inf, math.inf  # refused by ShipPlant.validate()
+        return 1.0 / alpha, T / (K * alpha)
+    return K, T
+
+
 DEG = math.pi / 180.0
 PLANT_MODELS = ("nomoto", "state_space")
 KT_SOURCES = ("given", "clarke")
@@ -50,9 +61,9 @@ VARIABLES = [
          description="Nomoto time constant T (eq. 41), used when kt_source = 'given'"),
     dict(name="alpha", kind="parameter", unit="1", start=0.98,
          description="Coefficient alpha of the nonlinear term H(r) (eq. 38)"),
-    dict(name="beta", kind="parameter", unit="s2", start=4.1,
-         description="Coefficient beta of the nonlinear term H(r) (eq. 38); unit s^2 for the r^3 reading "
-                     "(s for the listing's r^2)"),
+    dict(name="beta", kind="parameter", start=4.1,
+         description="Coefficient beta of the nonlinear term (eq. 38); its unit depends on the reading: "
+                     "s^2 for the text's r^3, s for the listing's r^2 (so none is declared)"),
     # particulars (Table 3.1, full load)
     dict(name="length", kind="parameter", unit="m", start=_FULL.length, variability="fixed",
          description="Length between perpendiculars L"),
@@ -116,11 +127,22 @@ VARIABLES = [
          description="Sway velocity v (state-space model; 0 for the Nomoto model)"),
     dict(name="position_north", kind="output", unit="m", start=0.0, description="North position"),
     dict(name="position_east", kind="output", unit="m", start=0.0, description="East position"),
-    dict(name="nomoto_K", kind="calculated", unit="1/s", start=0.08,
+    dict(name="nomoto_K", kind="calculated", unit="1/s", start=0.08, variability="tunable",
          description="Nomoto K in use (given, or |K| from Clarke's regressions)"),
-    dict(name="nomoto_T", kind="calculated", unit="s", start=39.09,
+    dict(name="nomoto_T", kind="calculated", unit="s", start=39.09, variability="tunable",
          description="Nomoto T in use (given, or from Clarke's regressions)"),
+    dict(name="linearised_K", kind="calculated", unit="1/s", start=0.08, variability="tunable",
+         description="Gain of the plant linearised at r = 0, nonlinear term included: the K a controller "
+                     "really faces ('listing': K/(2 - K alpha); 'text': 1/alpha; 'linear': K; "
+                     "state_space: eq. 21)"),
+    dict(name="linearised_T", kind="calculated", unit="s", start=39.09, variability="tunable",
+         description="Time constant of the plant linearised at r = 0 ('listing': T/(2 - K alpha); "
+                     "'text': T/(K alpha); 'linear': T; state_space: eq. 21)"),
 ]
+
+# Outputs that depend directly on inputs (FMI ModelStructure dependencies); every other
+# output depends on the state only.
+DIRECT_FEEDTHROUGH = {"heading_measured": ["heading_disturbance"], "rudder_rate": ["rudder_order"]}
 
 _PARTICULARS = ("length", "breadth", "draft", "block_coefficient", "displacement", "xc",
                 "rudder_area", "speed")
@@ -130,6 +152,7 @@ class ShipPlant:
     """Steering gear + yaw dynamics + kinematics; the protocol of ``protocol.py``."""
 
     VARIABLES = VARIABLES
+    DIRECT_FEEDTHROUGH = DIRECT_FEEDTHROUGH
 
     def __init__(self):
         for v in VARIABLES:
@@ -172,6 +195,13 @@ class ShipPlant:
         if self.plant_model == "state_space" or self.kt_source == "clarke":
             self.particulars().validate()
         self._derive()
+        if self.plant_model == "nomoto" and self.nonlinear_term == "listing" and \
+                not 2.0 - self.nomoto_K * self.alpha > 0.0:
+            raise ParameterError("alpha", self.alpha, "with the listing's term the linear damping "
+                                 "2 - K alpha must be > 0 (else the ship is unstable)")
+        if self.plant_model == "nomoto" and self.nonlinear_term == "text" and \
+                not self.nomoto_K * self.alpha > 0.0:
+            raise ParameterError("alpha", self.alpha, "with eq. 39 the linear damping K alpha must be > 0")
         if self.kt_source == "clarke" and not (self.nomoto_T > 0.0):
             raise ParameterError("ship particulars", self.nomoto_T,
                                  "Clarke's regressions give a non-positive T: the particulars describe an "
@@ -188,7 +218,25 @@ class ShipPlant:
             A, B = clarke.state_space(self.particulars())
             # Clarke's N'delta < 0 turns to port for positive rudder; mirror to our convention.
             self._A, self._B = A.tolist(), (-B).tolist()
+            ind = clarke.nomoto_indices(self.particulars())
+            self.linearised_K, self.linearised_T = abs(float(ind.K)), float(ind.T)  # eq. 21
+        else:
+            self.linearised_K, self.linearised_T = linearised_nomoto(
+                self.nomoto_K, self.nomoto_T, self.alpha, self.nonlinear_term)
         self._speed = float(self.particulars().speed)
+
+    def warnings(self) -> list[str]:
+        """Parameter combinations that are valid but probably not what the user wants."""
+        found = []
+        if self.plant_model == "nomoto" and self.nonlinear_term == "text" and \
+                abs(self.alpha * self.nomoto_K - 1.0) > 0.5:
+            found.append(
+                f"nonlinear_term = 'text' with alpha = {self.alpha:g} and K = {self.nomoto_K:g}: eq. 39 "
+                f"then has the linearised gain 1/alpha = {1 / self.alpha:.3g} 1/s and time constant "
+                f"T/(K alpha) = {self.linearised_T:.3g} s (35 deg of rudder: "
+                f"{math.degrees(self.linearised_K * 35 * DEG):.3g} deg/s); eq. 39 matches the linear "
+                f"model only for alpha = 1/K = {1 / self.nomoto_K:.3g} (docs/paper-choices.md)")
+        return found
 
     def on_parameters_changed(self) -> None:
         self._derive()

@@ -244,7 +244,7 @@ def yaw_moment_amplitudes(w, amplitudes, gamma: float, length: float, breadth: f
     w = np.asarray(w, dtype=float)
     k = w ** 2 / g
     a = rho * g * (1.0 - np.exp(-k * draft)) / k ** 2
-    b = 0.5 * k * length * math.cos(gamma)
+    b = -0.5 * k * length * math.cos(gamma)  # eq. 35: b = -(k L / 2) cos(gamma)
     c = 0.5 * k * breadth * math.sin(gamma)
     bracket = breadth ** 2 * np.sin(b) * _f(c) - length ** 2 * np.sin(c) * _f(b)
     return a * k * np.asarray(amplitudes, dtype=float) * bracket

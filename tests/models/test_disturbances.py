@@ -94,7 +94,16 @@ def test_state_round_trip(name):
 
 def test_paper_defaults_and_statistics():
     d = Disturbances()
-    assert d.wind_equivalent_rudder == pytest.approx(math.radians(0.95))
+    # the text's 0.95 deg, with the sign the force model gives for the same wind
+    assert d.wind_equivalent_rudder == pytest.approx(math.radians(-0.95))
+    force = Disturbances(wind_model="force_model", heading=math.radians(50.0), gust_covariance=0.0)
+    force.initialize(0.0)
+    samples = []
+    for i in range(4000):
+        force.advance(0.5 * i, 0.5)
+        samples.append(force.wind_rudder)
+    assert np.sign(np.mean(samples)) == np.sign(d.wind_equivalent_rudder)
+    assert abs(np.mean(samples)) == pytest.approx(math.radians(0.95), rel=0.1)
     d.initialize(0.0)
     # outputs valid at t0
     assert d.disturbance_rudder == pytest.approx(d.wind_equivalent_rudder + d._gust.value)
