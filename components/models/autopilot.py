@@ -42,7 +42,10 @@ Choices where the paper is silent (see also docs of the parameters in VARIABLES)
 * The order before t0 is taken as 0 (amidships) for rudder_travel and
   rudder_order_changes. An unchanged order at an instant still counts as a steering
   operation (it is a steering instant); rudder_order_changes counts real changes.
-* No anti-windup (the paper has none).
+* No anti-windup by default (the paper has none); anti_windup = "conditional" stops
+  integrating while the order is at the rudder limit and the integral pushes outward.
+* Without g(e) the error difference is taken across the +-pi wrap (a course change
+  through south does not kick the derivative).
 """
 import math
 import numbers
@@ -55,8 +58,15 @@ MODES = ("pid", "fuzzy_pid", "nf", "nd", "nfad")
 GAIN_SOURCES = ("gain_shaping", "direct")
 FUZZY_SCALINGS = ("relative", "raw")
 DERIVATIVE_SOURCES = ("error_difference", "yaw_rate")
+ANTI_WINDUPS = ("none", "conditional")
 
 _FUZZY_MODES = ("fuzzy_pid", "nf", "nd", "nfad")
+
+
+def _wrap(angle: float) -> float:
+    """Angle wrapped to (-pi, pi]."""
+    return math.pi - (math.pi - angle) % (2.0 * math.pi)
+
 _G_MODES = ("nf", "nfad")  # nonlinear feedback g(e) on the controller input (Fig. 4.8)
 _H_MODES = ("nd", "nfad")  # nonlinear decoration h(u) on the controller output (Fig. 4.9)
 _DEG = 180.0 / math.pi
@@ -117,6 +127,9 @@ class NfadAutopilot:
            "rudder order limit, applied after h(u) (text 35 deg; listing 25 deg)"),
         _p("derivative_source", "string", "", "error_difference",
            "PID derivative: error_difference (difference of g(e) over the steering step) | yaw_rate (-r, chain rule through g)"),
+        _p("anti_windup", "string", "", "none",
+           "integrator anti-windup: none (the paper) | conditional (do not integrate while the order is "
+           "at the rudder limit and the integral would push it further)"),
         _p("fuzzy_resolution", "integer", "", DEFAULT_RESOLUTION,
            "fuzzy universe grid intervals between adjacent set vertices"),
         # --- inputs
@@ -191,6 +204,7 @@ class NfadAutopilot:
         choice("gain_source", GAIN_SOURCES)
         choice("fuzzy_scaling", FUZZY_SCALINGS)
         choice("derivative_source", DERIVATIVE_SOURCES)
+        choice("anti_windup", ANTI_WINDUPS)
         num("steering_step", lo=0.0)
         num("design_K", nonzero=True)  # eq. 45-46 divide by 3K
         num("design_T", lo=0.0, lo_open=True)
@@ -304,13 +318,20 @@ class NfadAutopilot:
             if self._scheduler is None or self._scheduler.resolution != r:
                 self._scheduler = FuzzyGainScheduler(r)
 
+    def _winding_up(self) -> bool:
+        """Conditional integration: the held order is at the limit and the integral
+        would push it further into it."""
+        if self.anti_windup != "conditional":
+            return False
+        at_limit = abs(self.rudder_order) >= float(self.rudder_limit) * (1.0 - 1e-12)
+        return at_limit and self._integral_rate * self.rudder_order > 0.0
+
     def _error(self):
         for name in ("heading_setpoint", "heading_measured"):
             v = getattr(self, name)
             if not math.isfinite(float(v)):
                 raise ParameterError(name, v, "must be finite")
-        x = float(self.heading_setpoint) - float(self.heading_measured)
-        return math.pi - (math.pi - x) % (2.0 * math.pi)  # wrapped to (-pi, pi]
+        return _wrap(float(self.heading_setpoint) - float(self.heading_measured))
 
     def base_gains(self):
         """(Kp0, Ki0, Kd0) before fuzzy scheduling."""
@@ -340,9 +361,11 @@ class NfadAutopilot:
             ds = -ds_de * r  # de/dt = -r for a constant setpoint
         elif self._prev_signal is None or dt <= 0.0:
             ds = 0.0  # first instant: no previous sample
-        else:
+        elif mode in _G_MODES:
             ds = (s - self._prev_signal) / dt  # difference of g(e) over the steering step
-        if self._prev_signal is not None and dt > 0.0:
+        else:  # s = e is an angle: difference it across the +-pi wrap
+            ds = _wrap(s - self._prev_signal) / dt
+        if self._prev_signal is not None and dt > 0.0 and not self._winding_up():
             self._integral += self._integral_rate * dt  # forward Euler of Ki s
         kp, ki, kd = self.base_gains()
         if mode in _FUZZY_MODES:
@@ -378,7 +401,7 @@ class NfadAutopilot:
 # parameters are fixed (settable until initialization ends); the rest is read at every
 # steering instant and stays tunable.
 _CHOICES = {"mode": MODES, "gain_source": GAIN_SOURCES, "fuzzy_scaling": FUZZY_SCALINGS,
-            "derivative_source": DERIVATIVE_SOURCES}
+            "derivative_source": DERIVATIVE_SOURCES, "anti_windup": ANTI_WINDUPS}
 for _v in NfadAutopilot.VARIABLES:
     if _v["name"] in ("steering_step", "fuzzy_resolution"):
         _v["variability"] = "fixed"

@@ -284,3 +284,32 @@ def test_variables_table():
 def test_default_base_gains_are_the_listing_gains():
     """The default reproduces the paper's chapter-5 loop (docs/paper-choices.md)."""
     assert NfadAutopilot().base_gains() == pytest.approx(tuple(LISTING_GAINS))
+
+
+def test_error_difference_does_not_kick_across_the_wrap():
+    """pid mode: heading passing through 180 deg must not give a 2 pi / Ts derivative."""
+    ap = NfadAutopilot(mode="pid", steering_step=8.0)
+    ap.heading_setpoint = math.radians(179.0)
+    ap.heading_measured = math.radians(178.0)  # e = +1 deg
+    ap.initialize(0.0)
+    ap.heading_measured = math.radians(-179.5)  # = 180.5 deg: e = -1.5 deg across the wrap
+    ap.advance(0.0, 8.0)
+    kp, ki, kd = ap.base_gains()
+    expected_ds = math.radians(-2.5) / 8.0
+    assert ap.pid_output == pytest.approx(kp * math.radians(-1.5) + ki * math.radians(1.0) * 8.0
+                                          + kd * expected_ds)
+
+
+def test_conditional_anti_windup_holds_the_integral_at_the_limit():
+    runs = {}
+    for aw in ("none", "conditional"):
+        ap = NfadAutopilot(mode="pid", steering_step=8.0, anti_windup=aw)
+        ap.heading_setpoint = math.radians(50.0)
+        ap.heading_measured = 0.0  # a ship that never turns: the order stays at the limit
+        ap.initialize(0.0)
+        for k in range(20):
+            ap.advance(k * 8.0, 8.0)
+        assert ap.rudder_order == pytest.approx(ap.rudder_limit)
+        runs[aw] = ap.get_state()["integral"]
+    assert runs["none"] > 0.0
+    assert runs["conditional"] == 0.0  # saturated from the first instant: never integrated
