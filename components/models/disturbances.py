@@ -146,6 +146,10 @@ VARIABLES = [
          description="spectral-wave part of disturbance_rudder (eq. 36)"),
     dict(name="current_rudder", kind=_O, unit="rad", start=0.0,
          description="current part of disturbance_rudder"),
+    dict(name="true_wind_speed", kind=_O, unit="m/s", start=0.0,
+         description="true wind speed V_T (the parameter wind_speed, as a connectable signal)"),
+    dict(name="true_wind_direction", kind=_O, unit="rad", start=0.0,
+         description="direction the true wind comes FROM, clockwise from north (parameter wind_direction)"),
     dict(name="relative_wind_speed", kind=_O, unit="m/s", start=0.0,
          description="apparent wind speed V_r at the moving ship"),
     dict(name="relative_wind_angle", kind=_O, unit="rad", start=0.0,
@@ -335,6 +339,7 @@ class Disturbances:
         vr, phi = wind_mod.relative_wind(self.wind_speed, self.wind_direction, psi,
                                          self.ship_speed)
         out["relative_wind_speed"], out["relative_wind_angle"] = vr, phi
+        out["true_wind_speed"], out["true_wind_direction"] = self.wind_speed, self.wind_direction
         self._gust.value_at(t)
         if self.wind_model == "equivalent_rudder":
             d = self.wind_equivalent_rudder + self._gust.value   # ch. 5: mean + white noise

@@ -62,14 +62,20 @@ def test_ship_plant(built_fmus):
     assert worst["position_north"] < 1e-6 and worst["position_east"] < 1e-6
 
 
-@pytest.mark.parametrize("wave_model", ["filter", "spectral"])
-def test_disturbances(built_fmus, wave_model):
+@pytest.mark.parametrize("wave_model,wind_model", [("filter", "equivalent_rudder"),
+                                                   ("spectral", "force_model")])
+def test_disturbances(built_fmus, wave_model, wind_model):
+    """The heading input changes every 10 s; with the force model and spectral waves the
+    outputs depend on it."""
     def schedule(t):
         return {"heading": (50 + 10 * (int(t // 10) % 3)) * DEG}
-    worst = largest_differences(built_fmus["Disturbances"], {"wave_model": wave_model}, schedule,
-                                ["disturbance_rudder", "heading_disturbance", "wave_elevation"])
-    print("Disturbances", wave_model, "largest differences", worst)
-    assert max(worst.values()) < 1e-12
+    worst = largest_differences(built_fmus["Disturbances"],
+                                {"wave_model": wave_model, "wind_model": wind_model}, schedule,
+                                ["disturbance_rudder", "heading_disturbance", "wave_elevation",
+                                 "wind_yaw_moment", "relative_wind_angle"])
+    print("Disturbances", wave_model, wind_model, "largest differences", worst)
+    scale = {"wind_yaw_moment": 1e8}  # N m: relative tolerance 1e-12 on ~1e7 N m
+    assert all(v < 1e-12 * scale.get(k, 1.0) for k, v in worst.items()), worst
 
 
 @pytest.mark.parametrize("steering_step", [6.0, 8.0])
