@@ -18,22 +18,32 @@ def _record(env, instance_name, status, category, message):
 
 
 _LOGGER = fmi2CallbackLoggerTYPE(_record)
-CALLBACKS = fmi2CallbackFunctions()
-CALLBACKS.logger = _LOGGER
-CALLBACKS.allocateMemory = fmi2CallbackAllocateMemoryTYPE()
-CALLBACKS.freeMemory = fmi2CallbackFreeMemoryTYPE()
 _DEFAULT_LOGGER = fmi2CallbackLoggerTYPE(printLogMessage)
-_DEFAULT = fmi2CallbackFunctions()
-_DEFAULT.logger = _DEFAULT_LOGGER
+_KEEP_ALIVE = []  # every callbacks struct an instance may still point to
+
+
+def _callbacks(logger):
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = logger
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE()
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE()
+    _KEEP_ALIVE.append(callbacks)
+    return callbacks
+
+
+CALLBACKS = _callbacks(_LOGGER)
 
 
 def capture_logs():
-    """fmpy's logger proxy is process-wide: route it to MESSAGES (restore_logs() undoes)."""
+    """fmpy's logger proxy has one process-wide Python target, and registering a struct
+    twice chains the proxy to itself: register a fresh struct each time and use it."""
+    global CALLBACKS
+    CALLBACKS = _callbacks(_LOGGER)
     addLoggerProxy(byref(CALLBACKS))
 
 
 def restore_logs():
-    addLoggerProxy(byref(_DEFAULT))
+    addLoggerProxy(byref(_callbacks(_DEFAULT_LOGGER)))
 
 
 def messages(instance=None, status=None):
@@ -60,7 +70,7 @@ class Instance:
         self.name = name
         self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                                modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.slave.instantiate(callbacks=CALLBACKS, loggingOn=logging_on)
+        self.slave.instantiate(callbacks=CALLBACKS, loggingOn=logging_on)  # the current struct
 
     def initialize(self, start_values=None, t0=0.0):
         self.slave.setupExperiment(startTime=t0)
