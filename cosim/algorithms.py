@@ -1,0 +1,34 @@
+"""How time advances: fixed-step co-simulation on integer ticks (t = t0 + k h, never
+accumulated; the last step ends exactly at the stop time), multi-rate.
+
+Each component steps every ``m`` base steps (its step = m h); a component about to
+step at tick k first receives its inputs from the current outputs of its sources.
+
+* Jacobi (default): all components due at tick k read the outputs as they were at
+  tick k, then all step. Every connection delays a signal by the receiver's step:
+  an input is held over [t_k, t_k + m h] at its value at t_k.
+* Gauss-Seidel: components step one after the other in ``order``; one due later in
+  the order already receives the outputs that earlier components computed for
+  t_k + m h (no delay on those connections; the others delay as in Jacobi).
+"""
+from __future__ import annotations
+
+
+def due(system, tick: int) -> list[str]:
+    return [name for name in system.order if tick % system.multiples[name] == 0]
+
+
+def jacobi_step(coupling, system, tick: int, time_of) -> None:
+    stepping = due(system, tick)
+    coupling.transfer(targets=set(stepping))
+    for name in stepping:
+        coupling.instances[name].do_step(time_of(tick), system.multiples[name] * system.scenario.step)
+
+
+def gauss_seidel_step(coupling, system, tick: int, time_of) -> None:
+    for name in due(system, tick):
+        coupling.transfer(targets={name})
+        coupling.instances[name].do_step(time_of(tick), system.multiples[name] * system.scenario.step)
+
+
+SCHEMES = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}

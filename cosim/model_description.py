@@ -1,0 +1,108 @@
+"""What an FMU offers, read once from its modelDescription into small typed objects
+(the master never reads the XML again)."""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import fmpy
+
+BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+class FmuError(ValueError):
+    """An FMU that cannot be used (missing, not FMI 2.0 co-simulation, broken)."""
+
+
+@dataclass(frozen=True)
+class UnitDefinition:
+    name: str
+    exponents: tuple  # exponents of BASE_UNITS
+    factor: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    value_reference: int
+    type: str  # Real | Integer | Boolean | String | Enumeration
+    causality: str
+    variability: str
+    unit: Optional[str]
+    start: object
+    description: str
+
+
+@dataclass(frozen=True)
+class FmuInterface:
+    path: Path
+    sha256: str
+    guid: str
+    model_name: str
+    model_identifier: str
+    generation_tool: str
+    fmi_version: str
+    can_get_and_set_state: bool
+    default_step: Optional[float]
+    variables: dict = field(repr=False)  # name -> Variable
+    units: dict = field(repr=False)  # name -> UnitDefinition
+
+    def variable(self, name: str, owner: str = "") -> Variable:
+        try:
+            return self.variables[name]
+        except KeyError:
+            close = sorted(n for n in self.variables if name.lower() in n.lower() or n.lower() in name.lower())
+            hint = f"; did you mean {', '.join(close[:5])}?" if close else ""
+            raise KeyError(f"{owner or self.path.name} has no variable {name!r}{hint}") from None
+
+
+def sha256_of(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def read(path) -> FmuInterface:
+    """Read and check an FMU's modelDescription (raises FmuError naming the file)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FmuError(f"{path}: no such FMU file")
+    try:
+        md = fmpy.read_model_description(str(path), validate=True)
+    except Exception as error:  # fmpy raises many kinds for broken archives / XML
+        raise FmuError(f"{path}: not a readable FMU: {error}") from None
+    if not md.fmiVersion.startswith("2."):
+        raise FmuError(f"{path}: FMI {md.fmiVersion}; this master runs FMI 2.0 co-simulation FMUs")
+    if md.coSimulation is None:
+        raise FmuError(f"{path}: has no CoSimulation interface (model exchange only)")
+    units = {}
+    for u in md.unitDefinitions:
+        base = u.baseUnit
+        if base is None:
+            units[u.name] = UnitDefinition(u.name, (0,) * len(BASE_UNITS))
+        else:
+            units[u.name] = UnitDefinition(
+                u.name, tuple(int(getattr(base, b) or 0) for b in BASE_UNITS),
+                float(base.factor if base.factor is not None else 1.0),
+                float(base.offset if base.offset is not None else 0.0))
+    variables = {}
+    for v in md.modelVariables:
+        unit = v.unit
+        if unit is None and v.declaredType is not None:
+            unit = getattr(v.declaredType, "unit", None)
+        variables[v.name] = Variable(
+            name=v.name, value_reference=int(v.valueReference), type=v.type,
+            causality=v.causality, variability=v.variability, unit=unit or None, start=v.start,
+            description=v.description or "")
+    experiment = md.defaultExperiment
+    step = float(experiment.stepSize) if experiment is not None and experiment.stepSize else None
+    return FmuInterface(
+        path=path.resolve(), sha256=sha256_of(path), guid=md.guid, model_name=md.modelName,
+        model_identifier=md.coSimulation.modelIdentifier, generation_tool=md.generationTool or "",
+        fmi_version=md.fmiVersion, can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
+        default_step=step, variables=variables, units=units)

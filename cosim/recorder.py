@@ -1,0 +1,55 @@
+"""What is recorded: chosen variables every ``decimation`` base steps (t0 and the
+final time always) into a CSV written as the run goes, so a failed or interrupted run
+leaves what it computed; and a run-metadata JSON."""
+from __future__ import annotations
+
+import csv
+import json
+import platform
+import sys
+from pathlib import Path
+
+
+class CsvRecorder:
+    def __init__(self, path: Path, columns: list[str], decimation: int = 1, flush_every: int = 200):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.decimation = decimation
+        self._file = self.path.open("w", newline="")
+        self._writer = csv.writer(self._file)
+        self._writer.writerow(["time"] + columns)
+        self._pending = 0
+        self._flush_every = flush_every
+        self.rows = 0
+
+    def wants(self, tick: int, final: bool) -> bool:
+        return final or tick % self.decimation == 0
+
+    def record(self, time: float, values: list) -> None:
+        self._writer.writerow([repr(float(time))] + [repr(v) if isinstance(v, float) else v for v in values])
+        self.rows += 1
+        self._pending += 1
+        if self._pending >= self._flush_every:
+            self._file.flush()
+            self._pending = 0
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self._file.flush()
+            self._file.close()
+
+
+def tool_versions() -> dict:
+    versions = {"python": sys.version.split()[0], "platform": platform.platform()}
+    for package in ("fmpy", "numpy", "pydantic"):
+        try:
+            versions[package] = __import__(package).__version__
+        except Exception:  # noqa: BLE001
+            versions[package] = None
+    from . import __version__
+    versions["cosim"] = __version__
+    return versions
+
+
+def write_metadata(path: Path, metadata: dict) -> None:
+    Path(path).write_text(json.dumps(metadata, indent=2, sort_keys=False, default=str) + "\n")

@@ -1,0 +1,225 @@
+"""Scenario files: TOML data, validated into typed objects.
+
+Errors name the file, the key and what was expected (pydantic does the checking; its
+messages are re-worded here). A scenario in Python is built with the same classes.
+
+Layout of a scenario file::
+
+    name = "course_change"
+    description = "..."
+    stop_time = 1000.0          # s
+    step = 0.1                  # base communication step, s
+    algorithm = "jacobi"        # or "gauss_seidel" (then `order` lists the components)
+
+    [steering]                  # optional: the autopilot's steering step
+    step = 8.0
+    component = "autopilot"
+    parameter = "steering_step" # set to `step` (omit to only document it)
+
+    [components.ship]
+    fmu = "{fmus}/ShipPlant.fmu"   # {fmus}: the FMU folder given to the runner
+    step = 0.1                     # optional, s: an integer multiple of the base step
+    [components.ship.parameters]
+    nonlinear_term = "listing"
+    rudder_limit = { value = 35, unit = "deg" }
+
+    [[connections]]
+    from = "autopilot.rudder_order"
+    to = "ship.rudder_order"
+    # assume_unit = "deg"       # what an end without a declared unit means
+
+    [[events]]
+    time = 0.0
+    set = { "autopilot.heading_setpoint" = { value = 50, unit = "deg" } }
+
+    [logging]
+    variables = ["ship.heading", "autopilot.rudder_order"]
+    decimation = 1
+
+    [metrics]                   # optional: what to evaluate after the run
+    course_keeping = { heading = "ship.heading", rudder = "autopilot.rudder_order", setpoint_deg = 50 }
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Literal, Optional, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run; the message names the file and the key."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class Quantity(_Strict):
+    value: float
+    unit: str
+
+
+Value = Union[float, int, bool, str, Quantity]
+
+
+def _dotted(name: str, what: str) -> str:
+    if name.count(".") < 1 or name.startswith(".") or name.endswith("."):
+        raise ValueError(f"{what} must be 'component.variable', got {name!r}")
+    return name
+
+
+class Component(_Strict):
+    fmu: str
+    step: Optional[float] = Field(None, gt=0.0)  # s; an integer multiple of the base step
+    parameters: dict[str, Value] = {}
+
+
+class Connection(_Strict):
+    source: str = Field(alias="from")
+    target: str = Field(alias="to")
+    assume_unit: Optional[str] = None
+
+    @field_validator("source", "target")
+    @classmethod
+    def _endpoints(cls, v, info):
+        return _dotted(v, info.field_name)
+
+
+class Event(_Strict):
+    time: float = Field(ge=0.0)
+    set: dict[str, Value]
+
+    @field_validator("set")
+    @classmethod
+    def _targets(cls, v):
+        for name in v:
+            _dotted(name, "an event target")
+        if not v:
+            raise ValueError("an event must set at least one variable")
+        return v
+
+
+class Steering(_Strict):
+    step: float = Field(ge=0.0)
+    component: Optional[str] = None
+    parameter: Optional[str] = None
+
+
+class Logging(_Strict):
+    variables: list[str] = []
+    decimation: int = Field(1, ge=1)
+
+    @field_validator("variables")
+    @classmethod
+    def _names(cls, v):
+        return [_dotted(n, "a logged variable") for n in v]
+
+
+class Scenario(_Strict):
+    name: str
+    description: str = ""
+    stop_time: float = Field(gt=0.0)
+    step: float = Field(gt=0.0)
+    start_time: float = 0.0
+    algorithm: Literal["jacobi", "gauss_seidel"] = "jacobi"
+    order: list[str] = []
+    steering: Optional[Steering] = None
+    components: dict[str, Component]
+    connections: list[Connection] = []
+    events: list[Event] = []
+    logging: Logging = Logging()
+    metrics: dict[str, dict[str, Any]] = {}
+    source: Optional[Path] = Field(None, exclude=True)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if not self.components:
+            raise ValueError("at least one component is needed")
+        for name in self.components:
+            if "." in name or not name:
+                raise ValueError(f"component name {name!r} must be non-empty without '.'")
+        if self.algorithm == "gauss_seidel":
+            if sorted(self.order) != sorted(self.components):
+                raise ValueError(f"algorithm 'gauss_seidel' needs 'order' to list every component once "
+                                 f"({sorted(self.components)}), got {self.order}")
+        ticks = self.stop_time / self.step
+        if abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks):
+            raise ValueError(f"stop_time {self.stop_time} is not a whole number of steps of {self.step}")
+        if self.steering is not None and self.steering.component is not None:
+            if self.steering.component not in self.components:
+                raise ValueError(f"steering.component {self.steering.component!r} is not a component "
+                                 f"({sorted(self.components)})")
+        for event in self.events:
+            if event.time > self.stop_time:
+                raise ValueError(f"event at time {event.time} is after stop_time {self.stop_time}")
+        return self
+
+    @property
+    def ticks(self) -> int:
+        return round(self.stop_time / self.step)
+
+    def folder(self) -> Path:
+        return self.source.parent if self.source is not None else Path.cwd()
+
+
+def _where(location: tuple) -> str:
+    return ".".join(str(p) for p in location) or "(top level)"
+
+
+def _explain(error: ValidationError, source: str) -> str:
+    lines = []
+    for problem in error.errors():
+        key = _where(problem["loc"])
+        kind = problem["type"]
+        if kind == "extra_forbidden":
+            lines.append(f"{source}: unknown key '{key}'")
+        elif kind == "missing":
+            lines.append(f"{source}: missing key '{key}'")
+        else:
+            given = problem.get("input")
+            shown = "" if isinstance(given, dict) else f" (got {given!r})"
+            lines.append(f"{source}: key '{key}': {problem['msg']}{shown}")
+    return "\n".join(lines)
+
+
+def from_dict(data: dict, source: str = "<scenario>", path: Optional[Path] = None) -> Scenario:
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as error:
+        raise ScenarioError(_explain(error, source)) from None
+    scenario.source = path
+    return scenario
+
+
+def load(path) -> Scenario:
+    """Read and validate a scenario file (raises ScenarioError naming the file and key)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"{path}: no such scenario file")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(f"{path}: not valid TOML: {error}") from None
+    except UnicodeDecodeError as error:
+        raise ScenarioError(f"{path}: not a text file: {error}") from None
+    return from_dict(data, str(path), path.resolve())
+
+
+def fmu_path(scenario: Scenario, component: str, fmus_folder: Optional[Path]) -> Path:
+    """The component's FMU: '{fmus}' is the FMU folder given to the runner, and a
+    relative path is relative to the scenario file."""
+    text = scenario.components[component].fmu
+    if "{fmus}" in text:
+        if fmus_folder is None:
+            raise ScenarioError(f"{scenario.source or scenario.name}: components.{component}.fmu uses "
+                                f"{{fmus}} but no FMU folder was given")
+        text = text.replace("{fmus}", str(fmus_folder))
+    path = Path(text)
+    return path if path.is_absolute() else (scenario.folder() / path)
+
+
+def is_finite_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)

@@ -1,0 +1,264 @@
+"""The Python API of the master (the CLI is a thin user of it).
+
+    from cosim import simulation
+    with simulation.Simulation("scenarios/course_change.toml", fmus="fmus", out="results/cc") as sim:
+        sim.run()                       # or: sim.initialize(); sim.step(); sim.get("ship.heading")
+    print(sim.result_csv, sim.metadata["status"])
+
+Initialization: every component enters initialization mode and gets its parameters
+and start values; then, in ``order`` (the scenario's, else the file's), each receives
+its inputs from the components already initialized and leaves initialization mode, so
+that outputs at t0 (e.g. the autopilot's first order) see the initial state.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+import time as wallclock
+from pathlib import Path
+from typing import Callable, Optional, Union
+
+from . import algorithms, recorder, scenario as scenario_mod, system as system_mod
+from .instance import FmuCallError, Instance
+from .scenario import Scenario
+from .system import Endpoint, Setting
+
+
+class SimulationError(RuntimeError):
+    """A run that stopped early; ``partial`` says what was written."""
+
+
+class Coupling:
+    """Batched exchange of connected values (one get and one set per FMU and type)."""
+
+    def __init__(self, instances: dict, links: list):
+        self.instances = instances
+        self.links = links
+
+    def transfer(self, targets: set) -> None:
+        wanted = [link for link in self.links if link.target.component in targets]
+        if not wanted:
+            return
+        reads: dict = {}
+        for link in wanted:
+            reads.setdefault((link.source.component, link.source.variable.type), []).append(
+                link.source.variable.value_reference)
+        values = {}
+        for (component, vtype), refs in reads.items():
+            unique = list(dict.fromkeys(refs))
+            for ref, value in zip(unique, self.instances[component].get(vtype, unique)):
+                values[component, ref] = value
+        writes: dict = {}
+        for link in wanted:
+            value = values[link.source.component, link.source.variable.value_reference]
+            if not link.convert.identity:
+                value = link.convert(value)
+            refs, vals = writes.setdefault((link.target.component, link.target.variable.type), ([], []))
+            refs.append(link.target.variable.value_reference)
+            vals.append(value)
+        for (component, vtype), (refs, vals) in writes.items():
+            self.instances[component].set(vtype, refs, vals)
+
+    def apply(self, settings: list) -> None:
+        grouped: dict = {}
+        for s in settings:
+            refs, vals = grouped.setdefault((s.target.component, s.target.variable.type), ([], []))
+            refs.append(s.target.variable.value_reference)
+            vals.append(s.value)
+        for (component, vtype), (refs, vals) in grouped.items():
+            self.instances[component].set(vtype, refs, vals)
+
+    def read(self, endpoints: list) -> list:
+        grouped: dict = {}
+        for i, e in enumerate(endpoints):
+            grouped.setdefault((e.component, e.variable.type), []).append((i, e.variable.value_reference))
+        out = [None] * len(endpoints)
+        for (component, vtype), items in grouped.items():
+            for (i, _), value in zip(items, self.instances[component].get(vtype, [r for _, r in items])):
+                out[i] = value
+        return out
+
+
+class Simulation:
+    def __init__(self, scenario: Union[str, Path, Scenario], fmus=None, out=None, logging_on: bool = False):
+        self.scenario = scenario if isinstance(scenario, Scenario) else scenario_mod.load(scenario)
+        # {fmus} in a scenario: the folder given, else fmus/ beside the scenario's folder
+        self.fmus = Path(fmus).resolve() if fmus is not None else self.scenario.folder().parent / "fmus"
+        self.system = system_mod.build(self.scenario, self.fmus)
+        self.out = Path(out) if out is not None else Path("results") / self.scenario.name
+        self.logging_on = logging_on
+        self.instances: dict[str, Instance] = {}
+        self.tick = 0
+        self.metadata: dict = {}
+        self.result_csv = self.out / f"{self.scenario.name}.csv"
+        self.metadata_json = self.out / f"{self.scenario.name}.metadata.json"
+        self._recorder = None
+        self._work = None
+        self._started = None
+        self._scheme = algorithms.SCHEMES[self.scenario.algorithm]
+        self._events = dict(self.system.events)
+
+    # ------------------------------------------------------------------ time
+    def time_of(self, tick: int) -> float:
+        if tick == self.scenario.ticks:
+            return self.scenario.start_time + self.scenario.stop_time  # ends exactly at the stop time
+        return self.scenario.start_time + tick * self.scenario.step
+
+    @property
+    def time(self) -> float:
+        return self.time_of(self.tick)
+
+    @property
+    def finished(self) -> bool:
+        return self.tick >= self.scenario.ticks
+
+    # ------------------------------------------------------------------ lifecycle
+    def initialize(self) -> None:
+        self._started = wallclock.perf_counter()
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._work = Path(tempfile.mkdtemp(prefix=f"cosim_{self.scenario.name}_"))
+        self._write_metadata("running")
+        try:
+            for name in self.system.order:
+                self.instances[name] = Instance(name, self.system.interfaces[name], self._work,
+                                                logging_on=self.logging_on)
+            self.coupling = Coupling(self.instances, self.system.links)
+            t0, t1 = self.scenario.start_time, self.scenario.start_time + self.scenario.stop_time
+            for instance in self.instances.values():
+                instance.setup(t0, t1)
+            settings = list(self.system.parameters)
+            if self.system.steering is not None:
+                settings.append(self.system.steering)
+            settings += self._events.pop(0, [])
+            self.coupling.apply(settings)
+            for name in self.system.order:
+                self.coupling.transfer(targets={name})
+                self.instances[name].exit_initialization()
+            columns = [e.component + "." + e.variable.name for e in self.system.logged]
+            self._recorder = recorder.CsvRecorder(self.result_csv, columns, self.scenario.logging.decimation)
+            self._record(final=False)
+        except BaseException as error:
+            self._fail(error)
+            raise self._as_simulation_error(error) from None
+
+    def step(self) -> None:
+        """Advance one base step."""
+        if self.finished:
+            raise SimulationError(f"{self.scenario.name}: already at the stop time")
+        try:
+            if self.tick in self._events:
+                self.coupling.apply(self._events.pop(self.tick))
+            self._scheme(self.coupling, self.system, self.tick, self.time_of)
+            self.tick += 1
+            self._record(final=self.finished)
+        except BaseException as error:
+            self._fail(error)
+            raise self._as_simulation_error(error) from None
+
+    def run(self, progress: Optional[Callable[[int, int], None]] = None) -> dict:
+        """Initialize (if needed), run to the stop time, close; return the metadata."""
+        if not self.instances:
+            self.initialize()
+        total = self.scenario.ticks
+        while not self.finished:
+            self.step()
+            if progress is not None:
+                progress(self.tick, total)
+        self.close()
+        return self.metadata
+
+    def close(self, status: str = "completed") -> None:
+        if self._recorder is not None:
+            self._recorder.close()
+        for instance in self.instances.values():
+            instance.close()
+        if self._work is not None:
+            shutil.rmtree(self._work, ignore_errors=True)
+        if not self.metadata or self.metadata.get("status") == "running":
+            self._write_metadata(status)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, trace):
+        if self.metadata.get("status") == "running":
+            self.close("completed" if error is None else "failed")
+        return False
+
+    # ------------------------------------------------------------------ access by name
+    def _endpoint(self, dotted: str) -> Endpoint:
+        component, _, variable = dotted.partition(".")
+        if component not in self.system.interfaces:
+            raise KeyError(f"no component {component!r} (components: {', '.join(self.system.interfaces)})")
+        return Endpoint(component, self.system.interfaces[component].variable(variable, component))
+
+    def get(self, dotted: str):
+        return self.coupling.read([self._endpoint(dotted)])[0]
+
+    def set(self, dotted: str, value) -> None:
+        self.coupling.apply([Setting(self._endpoint(dotted), value)])
+
+    # ------------------------------------------------------------------ internals
+    def _record(self, final: bool) -> None:
+        if self._recorder is not None and self._recorder.wants(self.tick, final):
+            self._recorder.record(self.time, self.coupling.read(self.system.logged))
+
+    def _fail(self, error: BaseException) -> None:
+        status = "interrupted" if isinstance(error, KeyboardInterrupt) else "failed"
+        self.metadata_error = error
+        if self._recorder is not None:
+            self._recorder.close()
+        for instance in self.instances.values():
+            instance.close()
+        if self._work is not None:
+            shutil.rmtree(self._work, ignore_errors=True)
+        self._write_metadata(status, error=str(error))
+
+    def _as_simulation_error(self, error: BaseException) -> BaseException:
+        if isinstance(error, KeyboardInterrupt):
+            return error
+        rows = self._recorder.rows if self._recorder is not None else 0
+        text = (f"{self.scenario.name}: stopped at t = {self.time:g} s: {error}\n"
+                f"partial results ({rows} rows): {self.result_csv}; metadata: {self.metadata_json}")
+        return SimulationError(text)
+
+    def _write_metadata(self, status: str, error: str = "") -> None:
+        sc = self.scenario
+        fmus = {name: {"path": str(i.path), "model_identifier": i.model_identifier, "guid": i.guid,
+                       "sha256": i.sha256, "generation_tool": i.generation_tool,
+                       "fmi_version": i.fmi_version, "step": self.system.multiples[name] * sc.step}
+                for name, i in self.system.interfaces.items()}
+        seeds = {f"{s.target.component}.{s.target.variable.name}": s.value for s in self.system.parameters
+                 if "seed" in s.target.variable.name}
+        self.metadata = {
+            "scenario": sc.name,
+            "scenario_file": str(sc.source) if sc.source else None,
+            "status": status,
+            "error": error or None,
+            "time_reached": self.time,
+            "start_time": sc.start_time,
+            "stop_time": sc.start_time + sc.stop_time,
+            "base_step": sc.step,
+            "algorithm": sc.algorithm,
+            "order": self.system.order,
+            "steering_step": sc.steering.step if sc.steering else None,
+            "seeds": seeds,
+            "fmus": fmus,
+            "results": str(self.result_csv),
+            "rows": self._recorder.rows if self._recorder else 0,
+            "wall_time_s": (wallclock.perf_counter() - self._started) if self._started else 0.0,
+            "tools": recorder.tool_versions(),
+            "scenario_definition": sc.model_dump(mode="json", by_alias=True, exclude={"source"}),
+        }
+        if math.isnan(self.metadata["wall_time_s"]):
+            self.metadata["wall_time_s"] = None
+        self.out.mkdir(parents=True, exist_ok=True)
+        recorder.write_metadata(self.metadata_json, self.metadata)
+
+
+def run(scenario, fmus=None, out=None, progress=None, logging_on: bool = False) -> Simulation:
+    """Run a scenario file (or Scenario) to the end; return the closed Simulation."""
+    sim = Simulation(scenario, fmus=fmus, out=out, logging_on=logging_on)
+    sim.run(progress=progress)
+    return sim

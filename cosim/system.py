@@ -1,0 +1,204 @@
+"""The connected system: a scenario checked against the FMUs' modelDescriptions before
+anything runs. Every problem is collected and reported at once, naming the file, the
+component, the variable and what was expected."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+from . import model_description, units
+from .model_description import FmuError, FmuInterface, Variable
+from .scenario import Quantity, Scenario, ScenarioError, fmu_path
+
+_TYPE_OF = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    component: str
+    variable: Variable
+
+    @property
+    def label(self) -> str:
+        unit = f" [{self.variable.unit}]" if self.variable.unit else ""
+        return f"{self.component}.{self.variable.name}{unit}"
+
+
+@dataclass(frozen=True)
+class Link:
+    source: Endpoint
+    target: Endpoint
+    convert: units.Conversion
+
+
+@dataclass(frozen=True)
+class Setting:
+    """A value to set: (component, variable, value already in the variable's unit)."""
+    target: Endpoint
+    value: object
+
+
+@dataclass
+class System:
+    scenario: Scenario
+    interfaces: dict  # component -> FmuInterface
+    links: list
+    parameters: list  # Settings applied in initialization mode
+    events: list  # (tick, [Settings]) sorted by tick
+    logged: list  # Endpoints
+    steering: Optional[Setting] = None
+    order: list = field(default_factory=list)
+    multiples: dict = field(default_factory=dict)  # component -> its step in base steps
+
+
+def _value(component: str, var: Variable, raw, interface: FmuInterface, where: str):
+    """Check and convert one parameter/start/event value for ``var``."""
+    if isinstance(raw, Quantity):
+        if var.type != "Real":
+            raise ScenarioError(f"{where}: {component}.{var.name} is {var.type}; a value with a unit "
+                                f"needs a Real variable")
+        convert = units.conversion(raw.unit, {}, var.unit, interface.units, f"{where} ({component}.{var.name})")
+        return convert(raw.value)
+    expected = _TYPE_OF.get(var.type)
+    if expected is float and isinstance(raw, (int, float)) and not isinstance(raw, bool):
+        return float(raw)
+    if expected is int and isinstance(raw, int) and not isinstance(raw, bool):
+        return raw
+    if expected is bool and isinstance(raw, bool):
+        return raw
+    if expected is str and isinstance(raw, str):
+        return raw
+    raise ScenarioError(f"{where}: {component}.{var.name} is {var.type}, got {raw!r} "
+                        f"({type(raw).__name__})")
+
+
+def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
+    """Read every FMU and check the scenario against them; raise one ScenarioError
+    listing every problem."""
+    source = str(scenario.source or scenario.name)
+    problems: list[str] = []
+    interfaces: dict[str, FmuInterface] = {}
+    for name in scenario.components:
+        try:
+            interfaces[name] = model_description.read(fmu_path(scenario, name, fmus_folder))
+        except (FmuError, ScenarioError) as error:
+            problems.append(f"{source}: components.{name}.fmu: {error}")
+    if problems:
+        raise ScenarioError("\n".join(problems))
+
+    def endpoint(dotted: str, where: str) -> Optional[Endpoint]:
+        component, _, variable = dotted.partition(".")
+        if component not in interfaces:
+            problems.append(f"{source}: {where}: no component {component!r} "
+                            f"(components: {', '.join(sorted(interfaces))})")
+            return None
+        try:
+            return Endpoint(component, interfaces[component].variable(variable, component))
+        except KeyError as error:
+            problems.append(f"{source}: {where}: {error.args[0]}")
+            return None
+
+    links, connected = [], {}
+    for i, c in enumerate(scenario.connections):
+        where = f"connections[{i}] ({c.source} -> {c.target})"
+        a, b = endpoint(c.source, where + ".from"), endpoint(c.target, where + ".to")
+        if a is None or b is None:
+            continue
+        if a.variable.causality != "output":
+            problems.append(f"{source}: {where}: {a.label} has causality {a.variable.causality}; "
+                            f"a connection starts at an output")
+        if b.variable.causality != "input":
+            problems.append(f"{source}: {where}: {b.label} has causality {b.variable.causality}; "
+                            f"a connection ends at an input")
+        if a.variable.type != b.variable.type:
+            problems.append(f"{source}: {where}: type {a.variable.type} ({a.label}) does not match "
+                            f"{b.variable.type} ({b.label})")
+            continue
+        if (b.component, b.variable.name) in connected:
+            problems.append(f"{source}: {where}: {b.label} is already fed by {connected[b.component, b.variable.name]}")
+        connected[b.component, b.variable.name] = a.label
+        convert = units.IDENTITY
+        if a.variable.type == "Real":
+            from_unit = a.variable.unit or c.assume_unit
+            to_unit = b.variable.unit or c.assume_unit
+            try:
+                convert = units.conversion(from_unit, interfaces[a.component].units, to_unit,
+                                           interfaces[b.component].units, f"{where}: {a.label} -> {b.label}")
+            except units.UnitError as error:
+                problems.append(f"{source}: {error}")
+                continue
+        links.append(Link(a, b, convert))
+
+    def setting(component: str, name: str, raw, where: str, allowed: tuple) -> Optional[Setting]:
+        target = endpoint(f"{component}.{name}", where)
+        if target is None:
+            return None
+        if target.variable.causality not in allowed:
+            problems.append(f"{source}: {where}: {target.label} has causality {target.variable.causality}; "
+                            f"expected one of {', '.join(allowed)}")
+            return None
+        try:
+            return Setting(target, _value(component, target.variable, raw, interfaces[component], where))
+        except (ScenarioError, units.UnitError) as error:
+            problems.append(str(error) if str(error).startswith(source) else f"{source}: {error}")
+            return None
+
+    parameters = []
+    for name, comp in scenario.components.items():
+        for variable, raw in comp.parameters.items():
+            s = setting(name, variable, raw, f"components.{name}.parameters.{variable}",
+                        ("parameter", "input"))
+            if s is not None:
+                parameters.append(s)
+
+    steering = None
+    if scenario.steering is not None and scenario.steering.parameter is not None:
+        if scenario.steering.component is None:
+            problems.append(f"{source}: steering.parameter needs steering.component")
+        else:
+            steering = setting(scenario.steering.component, scenario.steering.parameter,
+                               scenario.steering.step, "steering.parameter", ("parameter",))
+
+    events = {}
+    for i, ev in enumerate(scenario.events):
+        tick = ev.time / scenario.step
+        if abs(tick - round(tick)) > 1e-9 * max(1.0, tick):
+            problems.append(f"{source}: events[{i}].time {ev.time} is not a multiple of step {scenario.step}")
+            continue
+        for dotted, raw in ev.set.items():
+            component, _, variable = dotted.partition(".")
+            s = setting(component, variable, raw, f"events[{i}].set.{dotted}", ("parameter", "input"))
+            if s is None:
+                continue
+            var = s.target.variable
+            if var.causality == "parameter" and var.variability != "tunable" and round(tick) > 0:
+                problems.append(f"{source}: events[{i}]: {s.target.label} is a {var.variability} parameter; "
+                                f"only tunable parameters and inputs can change during a run")
+                continue
+            events.setdefault(round(tick), []).append(s)
+
+    logged = []
+    for dotted in scenario.logging.variables:
+        e = endpoint(dotted, f"logging.variables ({dotted})")
+        if e is not None:
+            logged.append(e)
+
+    multiples = {}
+    for name, comp in scenario.components.items():
+        step = comp.step if comp.step is not None else scenario.step
+        multiple = step / scenario.step
+        if abs(multiple - round(multiple)) > 1e-9 * max(1.0, multiple) or round(multiple) < 1:
+            problems.append(f"{source}: components.{name}.step {step} is not an integer multiple of the "
+                            f"base step {scenario.step}")
+            continue
+        multiples[name] = round(multiple)
+        if scenario.ticks % multiples[name]:
+            problems.append(f"{source}: components.{name}.step {step} does not divide the run of "
+                            f"{scenario.stop_time} s")
+    order = scenario.order or list(scenario.components)
+    if problems:
+        raise ScenarioError("\n".join(problems))
+    return System(scenario=scenario, interfaces=interfaces, links=links, parameters=parameters,
+                  events=sorted(events.items()), logged=logged, steering=steering, order=order,
+                  multiples=multiples)
