@@ -118,6 +118,23 @@ class Logging(_Strict):
         return [_dotted(n, "a logged variable") for n in v]
 
 
+class Variant(_Strict):
+    """One case of a study: the scenario with these changes."""
+    label: str
+    steering_step: Optional[float] = Field(None, ge=0.0)
+    parameters: dict[str, Value] = {}  # "component.variable" -> start value
+    events: Optional[list[Event]] = None  # replaces the scenario's events
+    components: dict[str, Component] = {}  # replaces whole components (another FMU)
+    connections: Optional[list[Connection]] = None  # replaces the scenario's connections
+
+    @field_validator("parameters")
+    @classmethod
+    def _names(cls, v):
+        for name in v:
+            _dotted(name, "a variant parameter")
+        return v
+
+
 class Scenario(_Strict):
     name: str
     description: str = ""
@@ -132,6 +149,8 @@ class Scenario(_Strict):
     events: list[Event] = []
     logging: Logging = Logging()
     metrics: dict[str, dict[str, Any]] = {}
+    variants: list[Variant] = []
+    references: dict[str, dict[str, float]] = {}  # variant label -> metric -> published value
     source: Optional[Path] = Field(None, exclude=True)
 
     @model_validator(mode="after")
@@ -157,12 +176,40 @@ class Scenario(_Strict):
                 raise ValueError(f"event at time {event.time} is after stop_time {self.stop_time}")
         return self
 
+    def with_variant(self, variant: "Variant") -> "Scenario":
+        """This scenario with one variant's changes applied (validated again)."""
+        data = self.model_dump(mode="python", by_alias=True, exclude={"source", "variants", "references"})
+        data["name"] = f"{self.name}_{_slug(variant.label)}"
+        if variant.steering_step is not None:
+            if data.get("steering") is None:
+                raise ScenarioError(f"{self.source or self.name}: variant {variant.label!r} sets a "
+                                    f"steering_step but the scenario has no [steering]")
+            data["steering"]["step"] = variant.steering_step
+        for dotted, value in variant.parameters.items():
+            component, _, variable = dotted.partition(".")
+            if component not in data["components"] and component not in variant.components:
+                raise ScenarioError(f"{self.source or self.name}: variant {variant.label!r}: no component "
+                                    f"{component!r}")
+            target = data["components"].setdefault(component, {})
+            target.setdefault("parameters", {})[variable] = value
+        for name, component in variant.components.items():
+            data["components"][name] = component.model_dump(mode="python", by_alias=True)
+        if variant.events is not None:
+            data["events"] = [e.model_dump(mode="python", by_alias=True) for e in variant.events]
+        if variant.connections is not None:
+            data["connections"] = [c.model_dump(mode="python", by_alias=True) for c in variant.connections]
+        return from_dict(data, f"{self.source or self.name} (variant {variant.label!r})", self.source)
+
     @property
     def ticks(self) -> int:
         return round(self.stop_time / self.step)
 
     def folder(self) -> Path:
         return self.source.parent if self.source is not None else Path.cwd()
+
+
+def _slug(text: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in text).strip("_").lower() or "case"
 
 
 def _where(location: tuple) -> str:

@@ -397,6 +397,18 @@ static void release_inner(void)
     if (g_live_instances > 0)
         g_live_instances--;
     if (g_live_instances == 0 && !g_keep_loaded && g_inner_handle != NULL) {
+        /* Release pythonfmu's PyState (a std::thread plus its state) now, while
+         * the host is alive: the library usually stays mapped after dlclose (its
+         * C++ unique symbols make it NODELETE), and its static destructors then
+         * ran at process exit, after a Python host had finalized its
+         * interpreter: "corrupted double-linked list" in 4 of 10 runs, 0 of 22
+         * with this call. In a Python host the PyState's thread has already
+         * returned; this only joins it. */
+        void (*finalize)(void) = NULL;
+        void *symbol = dlsym(g_inner_handle, "finalizePythonInterpreter");
+        memcpy(&finalize, &symbol, sizeof symbol);
+        if (finalize != NULL)
+            finalize();
         dlclose(g_inner_handle);
         g_inner_handle = NULL;
         g_inner_ok = 0;
