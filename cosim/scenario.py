@@ -32,6 +32,10 @@ Layout of a scenario file::
     time = 0.0
     set = { "autopilot.heading_setpoint" = { value = 50, unit = "deg" } }
 
+    [[events]]                  # conditional: fires once, when first true (in sequence)
+    when = { variable = "ship.heading", above = { value = 10, unit = "deg" } }
+    set = { "ship.rudder_order" = { value = -10, unit = "deg" } }
+
     [logging]
     variables = ["ship.heading", "autopilot.rudder_order"]
     decimation = 1
@@ -88,8 +92,26 @@ class Connection(_Strict):
         return _dotted(v, info.field_name)
 
 
+class Condition(_Strict):
+    """``variable`` crosses a threshold: above (>=) or below (<=) a value."""
+    variable: str
+    above: Optional[Union[float, Quantity]] = None
+    below: Optional[Union[float, Quantity]] = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        _dotted(self.variable, "a condition variable")
+        if (self.above is None) == (self.below is None):
+            raise ValueError("a condition needs exactly one of 'above' and 'below'")
+        return self
+
+
 class Event(_Strict):
-    time: float = Field(ge=0.0)
+    """Set values at a time, or when a condition first holds. Conditional events form
+    a sequence in file order: each is armed once the previous conditional one fired
+    (a zig-zag: rudder to port when the heading is 10 deg to starboard, then ...)."""
+    time: Optional[float] = Field(None, ge=0.0)
+    when: Optional[Condition] = None
     set: dict[str, Value]
 
     @field_validator("set")
@@ -100,6 +122,12 @@ class Event(_Strict):
         if not v:
             raise ValueError("an event must set at least one variable")
         return v
+
+    @model_validator(mode="after")
+    def _time_or_condition(self):
+        if (self.time is None) == (self.when is None):
+            raise ValueError("an event needs exactly one of 'time' and 'when'")
+        return self
 
 
 class Steering(_Strict):
@@ -172,7 +200,7 @@ class Scenario(_Strict):
                 raise ValueError(f"steering.component {self.steering.component!r} is not a component "
                                  f"({sorted(self.components)})")
         for event in self.events:
-            if event.time > self.stop_time:
+            if event.time is not None and event.time > self.stop_time:
                 raise ValueError(f"event at time {event.time} is after stop_time {self.stop_time}")
         return self
 

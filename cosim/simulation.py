@@ -98,6 +98,8 @@ class Simulation:
         self._started = None
         self._scheme = algorithms.SCHEMES[self.scenario.algorithm]
         self._events = dict(self.system.events)
+        self._armed = 0  # index of the next conditional event (they fire in sequence)
+        self.fired: list = []  # (time, event index) of the conditional events that fired
 
     # ------------------------------------------------------------------ time
     def time_of(self, tick: int) -> float:
@@ -149,6 +151,7 @@ class Simulation:
         try:
             if self.tick in self._events:
                 self.coupling.apply(self._events.pop(self.tick))
+            self._check_triggers()
             self._scheme(self.coupling, self.system, self.tick, self.time_of)
             self.tick += 1
             self._record(final=self.finished)
@@ -200,6 +203,16 @@ class Simulation:
         self.coupling.apply([Setting(self._endpoint(dotted), value)])
 
     # ------------------------------------------------------------------ internals
+    def _check_triggers(self) -> None:
+        """Conditional events take effect at the first communication point where they hold."""
+        while self._armed < len(self.system.triggers):
+            trigger = self.system.triggers[self._armed]
+            if not trigger.holds(self.coupling.read([trigger.watched])[0]):
+                return
+            self.coupling.apply(trigger.settings)
+            self.fired.append((self.time, trigger.index))
+            self._armed += 1
+
     def _record(self, final: bool) -> None:
         if self._recorder is not None and self._recorder.wants(self.tick, final):
             self._recorder.record(self.time, self.coupling.read(self.system.logged))
@@ -244,6 +257,7 @@ class Simulation:
             "order": self.system.order,
             "steering_step": sc.steering.step if sc.steering else None,
             "seeds": seeds,
+            "conditional_events_fired": [{"time": t, "event": i} for t, i in self.fired],
             "fmus": fmus,
             "results": str(self.result_csv),
             "rows": self._recorder.rows if self._recorder else 0,

@@ -39,6 +39,19 @@ class Setting:
     value: object
 
 
+@dataclass(frozen=True)
+class Trigger:
+    """A conditional event: when ``watched`` is above/below ``threshold`` (its unit)."""
+    watched: Endpoint
+    direction: str
+    threshold: float
+    settings: list
+    index: int  # position in the scenario's events
+
+    def holds(self, value: float) -> bool:
+        return value >= self.threshold if self.direction == "above" else value <= self.threshold
+
+
 @dataclass
 class System:
     scenario: Scenario
@@ -50,6 +63,7 @@ class System:
     steering: Optional[Setting] = None
     order: list = field(default_factory=list)
     multiples: dict = field(default_factory=dict)  # component -> its step in base steps
+    triggers: list = field(default_factory=list)  # conditional events, in sequence
 
 
 def _value(component: str, var: Variable, raw, interface: FmuInterface, where: str):
@@ -160,8 +174,28 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             steering = setting(scenario.steering.component, scenario.steering.parameter,
                                scenario.steering.step, "steering.parameter", ("parameter",))
 
-    events = {}
+    events, conditional = {}, []
     for i, ev in enumerate(scenario.events):
+        if ev.when is not None:
+            watched = endpoint(ev.when.variable, f"events[{i}].when.variable")
+            settings = [setting(*dotted.split(".", 1), raw, f"events[{i}].set.{dotted}", ("parameter", "input"))
+                        for dotted, raw in ev.set.items()]
+            if watched is None or None in settings:
+                continue
+            if watched.variable.type not in ("Real", "Integer"):
+                problems.append(f"{source}: events[{i}].when: {watched.label} is {watched.variable.type}; "
+                                f"a condition needs a number")
+                continue
+            raw = ev.when.above if ev.when.above is not None else ev.when.below
+            try:
+                threshold = _value(watched.component, watched.variable, raw,
+                                   interfaces[watched.component], f"events[{i}].when")
+            except (ScenarioError, units.UnitError) as error:
+                problems.append(f"{source}: {error}")
+                continue
+            conditional.append(Trigger(watched, "above" if ev.when.above is not None else "below",
+                                       float(threshold), settings, i))
+            continue
         tick = ev.time / scenario.step
         if abs(tick - round(tick)) > 1e-9 * max(1.0, tick):
             problems.append(f"{source}: events[{i}].time {ev.time} is not a multiple of step {scenario.step}")
@@ -201,4 +235,4 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         raise ScenarioError("\n".join(problems))
     return System(scenario=scenario, interfaces=interfaces, links=links, parameters=parameters,
                   events=sorted(events.items()), logged=logged, steering=steering, order=order,
-                  multiples=multiples)
+                  multiples=multiples, triggers=conditional)
