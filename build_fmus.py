@@ -13,7 +13,11 @@ For each FMU:
    pythonfmu binary and maps logged errors to fmi2Error;
 5. validate with fmpy.validation.validate_fmu: any problem fails the build.
 
-Usage: python build_fmus.py [--out fmus] [--only ShipPlant ...]
+It also compiles the two third-party C FMUs of tests/thirdparty/ (a linear Nomoto ship
+and a plain PID autopilot, in degrees, not built with pythonfmu) into fmus/thirdparty/,
+for the `swap` scenario.
+
+Usage: python build_fmus.py [--out fmus] [--only ShipPlant ...] [--no-thirdparty]
 """
 from __future__ import annotations
 
@@ -119,6 +123,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=ROOT / "fmus", help="output folder (default: fmus/)")
     parser.add_argument("--only", nargs="*", default=None, help="build only these FMUs")
+    parser.add_argument("--no-thirdparty", action="store_true",
+                        help="do not build the third-party C FMUs into <out>/thirdparty")
     parser.add_argument("--no-shim", action="store_true",
                         help="keep pythonfmu's plain binary (errors then reach the host as OK or Fatal)")
     args = parser.parse_args(argv)
@@ -144,6 +150,15 @@ def main(argv=None) -> int:
                     print("   ", problem)
             else:
                 print(f"{fmu}: built, fmpy validation passed")
+    if not args.no_thirdparty and args.only is None:
+        from tests.thirdparty.build import build_c_fmu
+        for source in sorted((ROOT / "tests" / "thirdparty").iterdir()):
+            if (source / "modelDescription.xml").is_file():
+                fmu = build_c_fmu(source, args.out / "thirdparty")
+                problems = validate(fmu)
+                failed |= bool(problems)
+                print(f"{fmu}: built (C, third party), fmpy validation "
+                      f"{'passed' if not problems else 'found: ' + '; '.join(problems)}")
     return 1 if failed else 0
 
 

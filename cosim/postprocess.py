@@ -190,6 +190,8 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
                     row[key] = values[key]
         rows.append(row)
         runs.append((variant, columns))
+    if scenario.compare is not None:
+        lines += _compare_variants(scenario, runs, rows)
     keys = list(dict.fromkeys(k for r in rows for k in r))
     table_csv = out / f"{scenario.name}.table.csv"
     with table_csv.open("w", newline="") as f:
@@ -205,6 +207,25 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
         for variant, columns in runs:
             case = scenario.with_variant(variant)
             lines += [f"plot: {p}" for p in _plot_run(case, columns, out / case.name)]
+    return lines
+
+
+def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
+    """Tube comparison of each variant's signals with the reference variant's."""
+    spec = scenario.compare
+    reference = dict((v.label, c) for v, c in runs)[spec.reference]
+    lines = [f"tube comparison with '{spec.reference}' (abs_tol {spec.abs_tol:g}, rel_tol "
+             f"{spec.rel_tol:g}, time_tol {spec.time_tol:g}):"]
+    for (variant, columns), row in zip(runs, rows):
+        if variant.label == spec.reference:
+            continue
+        for signal in spec.signals:
+            result = metric_functions.tube_compare(reference["time"], reference[signal], columns["time"],
+                                                   columns[signal], spec.abs_tol, spec.rel_tol, spec.time_tol)
+            row[f"{signal}_max_deviation"] = result["max_deviation"]
+            row[f"{signal}_in_tube"] = bool(result["passed"])
+            lines.append(f"  {variant.label}: {signal}: {'inside' if result['passed'] else 'OUTSIDE'} the "
+                         f"tube, max deviation {result['max_deviation']:.3g}")
     return lines
 
 

@@ -136,14 +136,41 @@ class Steering(_Strict):
     parameter: Optional[str] = None
 
 
+class Logged(_Strict):
+    variable: str
+    unit: Optional[str] = None  # log in this unit (converted from the variable's)
+
+
 class Logging(_Strict):
-    variables: list[str] = []
+    """``variables``: a list of 'component.variable' (the column is the name), or a table
+    column -> 'component.variable' or column -> { variable, unit } (columns with the same
+    meaning across FMUs with other names or units, e.g. for a swapped component)."""
+    variables: Union[list[str], dict[str, Union[str, Logged]]] = []
     decimation: int = Field(1, ge=1)
 
     @field_validator("variables")
     @classmethod
     def _names(cls, v):
-        return [_dotted(n, "a logged variable") for n in v]
+        items = v.values() if isinstance(v, dict) else v
+        for item in items:
+            _dotted(item.variable if isinstance(item, Logged) else item, "a logged variable")
+        return v
+
+    def columns(self) -> list[tuple[str, str, Optional[str]]]:
+        """(column, 'component.variable', unit or None) for every logged signal."""
+        if isinstance(self.variables, list):
+            return [(name, name, None) for name in self.variables]
+        return [(column, item.variable, item.unit) if isinstance(item, Logged) else (column, item, None)
+                for column, item in self.variables.items()]
+
+
+class Compare(_Strict):
+    """Tube comparison of every variant's logged columns with one variant's."""
+    reference: str  # a variant label
+    signals: list[str]  # logged columns
+    abs_tol: float = Field(gt=0.0)
+    rel_tol: float = Field(0.0, ge=0.0)
+    time_tol: float = Field(0.0, ge=0.0)
 
 
 class Variant(_Strict):
@@ -154,6 +181,9 @@ class Variant(_Strict):
     events: Optional[list[Event]] = None  # replaces the scenario's events
     components: dict[str, Component] = {}  # replaces whole components (another FMU)
     connections: Optional[list[Connection]] = None  # replaces the scenario's connections
+    steering: Optional[Steering] = None  # replaces the scenario's steering (another parameter name)
+    logging: Optional[Logging] = None  # replaces the scenario's logging
+    metrics: Optional[dict[str, dict[str, Any]]] = None  # replaces the scenario's metrics
 
     @field_validator("parameters")
     @classmethod
@@ -179,6 +209,7 @@ class Scenario(_Strict):
     metrics: dict[str, dict[str, Any]] = {}
     variants: list[Variant] = []
     references: dict[str, dict[str, float]] = {}  # variant label -> metric -> published value
+    compare: Optional[Compare] = None
     source: Optional[Path] = Field(None, exclude=True)
 
     @model_validator(mode="after")
@@ -195,6 +226,9 @@ class Scenario(_Strict):
         ticks = self.stop_time / self.step
         if abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks):
             raise ValueError(f"stop_time {self.stop_time} is not a whole number of steps of {self.step}")
+        if self.compare is not None and self.compare.reference not in [v.label for v in self.variants]:
+            raise ValueError(f"compare.reference {self.compare.reference!r} is not a variant label "
+                             f"({[v.label for v in self.variants]})")
         if self.steering is not None and self.steering.component is not None:
             if self.steering.component not in self.components:
                 raise ValueError(f"steering.component {self.steering.component!r} is not a component "
@@ -206,8 +240,11 @@ class Scenario(_Strict):
 
     def with_variant(self, variant: "Variant") -> "Scenario":
         """This scenario with one variant's changes applied (validated again)."""
-        data = self.model_dump(mode="python", by_alias=True, exclude={"source", "variants", "references"})
+        data = self.model_dump(mode="python", by_alias=True,
+                               exclude={"source", "variants", "references", "compare"})
         data["name"] = f"{self.name}_{_slug(variant.label)}"
+        if variant.steering is not None:
+            data["steering"] = variant.steering.model_dump(mode="python", by_alias=True)
         if variant.steering_step is not None:
             if data.get("steering") is None:
                 raise ScenarioError(f"{self.source or self.name}: variant {variant.label!r} sets a "
@@ -226,6 +263,10 @@ class Scenario(_Strict):
             data["events"] = [e.model_dump(mode="python", by_alias=True) for e in variant.events]
         if variant.connections is not None:
             data["connections"] = [c.model_dump(mode="python", by_alias=True) for c in variant.connections]
+        if variant.logging is not None:
+            data["logging"] = variant.logging.model_dump(mode="python", by_alias=True)
+        if variant.metrics is not None:
+            data["metrics"] = variant.metrics
         return from_dict(data, f"{self.source or self.name} (variant {variant.label!r})", self.source)
 
     @property

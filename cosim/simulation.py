@@ -137,7 +137,7 @@ class Simulation:
             for name in self.system.order:
                 self.coupling.transfer(targets={name})
                 self.instances[name].exit_initialization()
-            columns = [e.component + "." + e.variable.name for e in self.system.logged]
+            columns = [column for column, _ in self.system.columns]
             self._recorder = recorder.CsvRecorder(self.result_csv, columns, self.scenario.logging.decimation)
             self._record(final=False)
         except BaseException as error:
@@ -215,7 +215,9 @@ class Simulation:
 
     def _record(self, final: bool) -> None:
         if self._recorder is not None and self._recorder.wants(self.tick, final):
-            self._recorder.record(self.time, self.coupling.read(self.system.logged))
+            values = self.coupling.read(self.system.logged)
+            self._recorder.record(self.time, [v if c.identity else c(v)
+                                              for v, (_, c) in zip(values, self.system.columns)])
 
     def _fail(self, error: BaseException) -> None:
         status = "interrupted" if isinstance(error, KeyboardInterrupt) else "failed"

@@ -64,6 +64,7 @@ class System:
     order: list = field(default_factory=list)
     multiples: dict = field(default_factory=dict)  # component -> its step in base steps
     triggers: list = field(default_factory=list)  # conditional events, in sequence
+    columns: list = field(default_factory=list)  # (column name, Conversion) per logged endpoint
 
 
 def _value(component: str, var: Variable, raw, interface: FmuInterface, where: str):
@@ -212,11 +213,21 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 continue
             events.setdefault(round(tick), []).append(s)
 
-    logged = []
-    for dotted in scenario.logging.variables:
-        e = endpoint(dotted, f"logging.variables ({dotted})")
-        if e is not None:
-            logged.append(e)
+    logged, columns = [], []
+    for column, dotted, unit in scenario.logging.columns():
+        e = endpoint(dotted, f"logging.variables.{column}")
+        if e is None:
+            continue
+        convert = units.IDENTITY
+        if unit is not None:
+            try:
+                convert = units.conversion(e.variable.unit, interfaces[e.component].units, unit, {},
+                                           f"logging.variables.{column} ({e.label} -> {unit})")
+            except units.UnitError as error:
+                problems.append(f"{source}: {error}")
+                continue
+        logged.append(e)
+        columns.append((column, convert))
 
     multiples = {}
     for name, comp in scenario.components.items():
@@ -235,4 +246,4 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         raise ScenarioError("\n".join(problems))
     return System(scenario=scenario, interfaces=interfaces, links=links, parameters=parameters,
                   events=sorted(events.items()), logged=logged, steering=steering, order=order,
-                  multiples=multiples, triggers=conditional)
+                  multiples=multiples, triggers=conditional, columns=columns)
