@@ -26,9 +26,11 @@ HEADLINE = {  # the keys printed in tables, per metric kind
                        "rudder_travel_rad", "overshoot_deg", "rise_time_s", "settling_time_s",
                        "heading_rms_deg"],
     "turning_circle": ["advance_m", "transfer_m", "tactical_diameter_m", "steady_turning_diameter_m",
-                       "advance_L", "transfer_L", "tactical_diameter_L"],
-    "zigzag": ["first_overshoot_deg", "second_overshoot_deg"],
-    "pullout": ["residual_yaw_rate_deg_s"],
+                       "advance_L", "transfer_L", "tactical_diameter_L", "time_to_90deg_s",
+                       "time_to_180deg_s", "time_to_360deg_s"],
+    "zigzag": ["first_overshoot_deg", "second_overshoot_deg", "initial_turning_time_s",
+               "time_to_check_yaw_s", "period_s"],
+    "pullout": ["residual_yaw_rate_deg_s", "time_constant_s", "yaw_rate_at_release_deg_s"],
 }
 
 
