@@ -4,12 +4,18 @@ accumulated; the last step ends exactly at the stop time), multi-rate.
 Each component steps every ``m`` base steps (its step = m h); a component about to
 step at tick k first receives its inputs from the current outputs of its sources.
 
+A component's outputs are visible (to connections and logging) as they were at its
+latest communication point: a slow component's outputs are held between its own
+communication points.
+
 * Jacobi (default): all components due at tick k read the outputs as they were at
   tick k, then all step. Every connection delays a signal by the receiver's step:
-  an input is held over [t_k, t_k + m h] at its value at t_k.
-* Gauss-Seidel: components step one after the other in ``order``; one due later in
-  the order already receives the outputs that earlier components computed for
-  t_k + m h (no delay on those connections; the others delay as in Jacobi).
+  an input is held over [t_k, t_k + m h] at its value at t_k. Outputs computed by a
+  step become visible when that step's end is reached.
+* Gauss-Seidel: components step one after the other in ``order``; a component's new
+  outputs are visible as soon as it has stepped, so one due later in the order
+  already receives the outputs that earlier components computed for t_k + m h (no
+  delay on those connections; the others delay as in Jacobi).
 """
 from __future__ import annotations
 
@@ -23,12 +29,16 @@ def jacobi_step(coupling, system, tick: int, time_of) -> None:
     coupling.transfer(targets=set(stepping))
     for name in stepping:
         coupling.instances[name].do_step(time_of(tick), system.multiples[name] * system.scenario.step)
+    for name in system.order:  # those whose step ends at the next tick: now visible
+        if (tick + 1) % system.multiples[name] == 0:
+            coupling.refresh(name)
 
 
 def gauss_seidel_step(coupling, system, tick: int, time_of) -> None:
     for name in due(system, tick):
         coupling.transfer(targets={name})
         coupling.instances[name].do_step(time_of(tick), system.multiples[name] * system.scenario.step)
+        coupling.refresh(name)
 
 
 SCHEMES = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}

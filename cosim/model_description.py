@@ -54,7 +54,10 @@ class FmuInterface:
         try:
             return self.variables[name]
         except KeyError:
-            close = sorted(n for n in self.variables if name.lower() in n.lower() or n.lower() in name.lower())
+            import difflib
+            close = difflib.get_close_matches(name, list(self.variables), n=5, cutoff=0.6)
+            close += sorted(n for n in self.variables if n not in close
+                            and (name.lower() in n.lower() or n.lower() in name.lower()))
             hint = f"; did you mean {', '.join(close[:5])}?" if close else ""
             raise KeyError(f"{owner or self.path.name} has no variable {name!r}{hint}") from None
 

@@ -69,6 +69,34 @@ class Quantity(_Strict):
 Value = Union[float, int, bool, str, Quantity]
 
 
+# [metrics.KIND]: required and optional keys (the values of the signal keys are logged columns)
+METRIC_KEYS = {
+    "course_keeping": ({"heading", "rudder"}, {"setpoint_deg", "change_time"}),
+    "turning_circle": ({"heading", "north", "east", "length"}, {"execute_time"}),
+    "zigzag": ({"heading", "rudder", "angle_deg"}, {"north", "east"}),
+    "pullout": ({"heading", "yaw_rate", "release_time"}, {"north", "east"}),
+}
+METRIC_SIGNALS = {"heading", "rudder", "north", "east", "yaw_rate"}
+
+
+def check_metric(kind: str, spec: dict) -> None:
+    if kind not in METRIC_KEYS:
+        raise ValueError(f"metrics.{kind}: unknown metric kind (known: {', '.join(METRIC_KEYS)})")
+    required, optional = METRIC_KEYS[kind]
+    missing = required - spec.keys()
+    if missing:
+        raise ValueError(f"metrics.{kind}: missing key(s) {', '.join(sorted(missing))}")
+    unknown = spec.keys() - required - optional
+    if unknown:
+        raise ValueError(f"metrics.{kind}: unknown key(s) {', '.join(sorted(unknown))} "
+                         f"(allowed: {', '.join(sorted(required | optional))})")
+    for key, value in spec.items():
+        if key in METRIC_SIGNALS and not isinstance(value, str):
+            raise ValueError(f"metrics.{kind}.{key}: expected the name of a logged column, got {value!r}")
+        if key not in METRIC_SIGNALS and not (isinstance(value, (int, float)) and not isinstance(value, bool)):
+            raise ValueError(f"metrics.{kind}.{key}: expected a number, got {value!r}")
+
+
 def _dotted(name: str, what: str) -> str:
     if name.count(".") < 1 or name.startswith(".") or name.endswith("."):
         raise ValueError(f"{what} must be 'component.variable', got {name!r}")
@@ -219,13 +247,20 @@ class Scenario(_Strict):
         for name in self.components:
             if "." in name or not name:
                 raise ValueError(f"component name {name!r} must be non-empty without '.'")
-        if self.algorithm == "gauss_seidel":
-            if sorted(self.order) != sorted(self.components):
-                raise ValueError(f"algorithm 'gauss_seidel' needs 'order' to list every component once "
-                                 f"({sorted(self.components)}), got {self.order}")
-        ticks = self.stop_time / self.step
+        if self.algorithm == "gauss_seidel" and not self.order:
+            raise ValueError(f"algorithm 'gauss_seidel' needs 'order' to list every component once "
+                             f"({sorted(self.components)})")
+        if self.order and sorted(self.order) != sorted(self.components):
+            raise ValueError(f"'order' (algorithm '{self.algorithm}', and the initialization order) must "
+                             f"list every component exactly once ({sorted(self.components)}), got {self.order}")
+        for kind, spec in self.metrics.items():
+            check_metric(kind, spec)
+        if not self.stop_time > self.start_time:
+            raise ValueError(f"stop_time {self.stop_time} must be after start_time {self.start_time}")
+        ticks = (self.stop_time - self.start_time) / self.step
         if abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks):
-            raise ValueError(f"stop_time {self.stop_time} is not a whole number of steps of {self.step}")
+            raise ValueError(f"stop_time - start_time = {self.stop_time - self.start_time} is not a whole "
+                             f"number of steps of {self.step}")
         if self.compare is not None and self.compare.reference not in [v.label for v in self.variants]:
             raise ValueError(f"compare.reference {self.compare.reference!r} is not a variant label "
                              f"({[v.label for v in self.variants]})")
@@ -234,8 +269,9 @@ class Scenario(_Strict):
                 raise ValueError(f"steering.component {self.steering.component!r} is not a component "
                                  f"({sorted(self.components)})")
         for event in self.events:
-            if event.time is not None and event.time > self.stop_time:
-                raise ValueError(f"event at time {event.time} is after stop_time {self.stop_time}")
+            if event.time is not None and not self.start_time <= event.time < self.stop_time:
+                raise ValueError(f"event at time {event.time} is before start_time or at/after stop_time "
+                                 f"([{self.start_time}, {self.stop_time})): it would never be applied")
         return self
 
     def with_variant(self, variant: "Variant") -> "Scenario":
@@ -250,15 +286,14 @@ class Scenario(_Strict):
                 raise ScenarioError(f"{self.source or self.name}: variant {variant.label!r} sets a "
                                     f"steering_step but the scenario has no [steering]")
             data["steering"]["step"] = variant.steering_step
-        for dotted, value in variant.parameters.items():
+        for name, component in variant.components.items():  # whole components first ...
+            data["components"][name] = component.model_dump(mode="python", by_alias=True)
+        for dotted, value in variant.parameters.items():  # ... then the parameter changes
             component, _, variable = dotted.partition(".")
-            if component not in data["components"] and component not in variant.components:
+            if component not in data["components"]:
                 raise ScenarioError(f"{self.source or self.name}: variant {variant.label!r}: no component "
                                     f"{component!r}")
-            target = data["components"].setdefault(component, {})
-            target.setdefault("parameters", {})[variable] = value
-        for name, component in variant.components.items():
-            data["components"][name] = component.model_dump(mode="python", by_alias=True)
+            data["components"][component].setdefault("parameters", {})[variable] = value
         if variant.events is not None:
             data["events"] = [e.model_dump(mode="python", by_alias=True) for e in variant.events]
         if variant.connections is not None:
@@ -271,7 +306,7 @@ class Scenario(_Strict):
 
     @property
     def ticks(self) -> int:
-        return round(self.stop_time / self.step)
+        return round((self.stop_time - self.start_time) / self.step)
 
     def folder(self) -> Path:
         return self.source.parent if self.source is not None else Path.cwd()

@@ -30,28 +30,37 @@ class SimulationError(RuntimeError):
 
 
 class Coupling:
-    """Batched exchange of connected values (one get and one set per FMU and type)."""
+    """Batched exchange of connected values (one get and one set per FMU and type).
 
-    def __init__(self, instances: dict, links: list):
+    Each component's outputs are *visible* as they were at its latest communication
+    point: ``refresh`` reads them there, and transfers and logging use what was read.
+    So a component with a longer step shows its outputs held between its own
+    communication points, never the values it already computed for the end of a step
+    that has not been reached (the algorithms decide when to refresh)."""
+
+    def __init__(self, instances: dict, links: list, observed: dict):
         self.instances = instances
         self.links = links
+        self.observed = observed  # component -> {type: [value references]} read at refresh
+        self.visible = {name: {} for name in instances}  # component -> {(type, vr): value}
+
+    def refresh(self, component: str) -> None:
+        instance, seen = self.instances[component], self.visible[component]
+        for vtype, refs in self.observed.get(component, {}).items():
+            for ref, value in zip(refs, instance.get(vtype, refs)):
+                seen[vtype, ref] = value
+
+    def refresh_all(self) -> None:
+        for component in self.instances:
+            self.refresh(component)
 
     def transfer(self, targets: set) -> None:
-        wanted = [link for link in self.links if link.target.component in targets]
-        if not wanted:
-            return
-        reads: dict = {}
-        for link in wanted:
-            reads.setdefault((link.source.component, link.source.variable.type), []).append(
-                link.source.variable.value_reference)
-        values = {}
-        for (component, vtype), refs in reads.items():
-            unique = list(dict.fromkeys(refs))
-            for ref, value in zip(unique, self.instances[component].get(vtype, unique)):
-                values[component, ref] = value
         writes: dict = {}
-        for link in wanted:
-            value = values[link.source.component, link.source.variable.value_reference]
+        for link in self.links:
+            if link.target.component not in targets:
+                continue
+            value = self.visible[link.source.component][link.source.variable.type,
+                                                         link.source.variable.value_reference]
             if not link.convert.identity:
                 value = link.convert(value)
             refs, vals = writes.setdefault((link.target.component, link.target.variable.type), ([], []))
@@ -70,14 +79,31 @@ class Coupling:
             self.instances[component].set(vtype, refs, vals)
 
     def read(self, endpoints: list) -> list:
-        grouped: dict = {}
-        for i, e in enumerate(endpoints):
-            grouped.setdefault((e.component, e.variable.type), []).append((i, e.variable.value_reference))
-        out = [None] * len(endpoints)
-        for (component, vtype), items in grouped.items():
-            for (i, _), value in zip(items, self.instances[component].get(vtype, [r for _, r in items])):
-                out[i] = value
+        """Visible values (live from the FMU for variables that are not observed)."""
+        out = []
+        for e in endpoints:
+            key = (e.variable.type, e.variable.value_reference)
+            seen = self.visible[e.component]
+            out.append(seen[key] if key in seen else
+                       self.instances[e.component].get(e.variable.type, [e.variable.value_reference])[0])
         return out
+
+
+def observed_variables(system) -> dict:
+    """What to read from each component at its communication points."""
+    observed: dict = {}
+
+    def add(endpoint):
+        refs = observed.setdefault(endpoint.component, {}).setdefault(endpoint.variable.type, [])
+        if endpoint.variable.value_reference not in refs:
+            refs.append(endpoint.variable.value_reference)
+    for link in system.links:
+        add(link.source)
+    for endpoint in system.logged:
+        add(endpoint)
+    for trigger in system.triggers:
+        add(trigger.watched)
+    return observed
 
 
 class Simulation:
@@ -104,7 +130,7 @@ class Simulation:
     # ------------------------------------------------------------------ time
     def time_of(self, tick: int) -> float:
         if tick == self.scenario.ticks:
-            return self.scenario.start_time + self.scenario.stop_time  # ends exactly at the stop time
+            return self.scenario.stop_time  # the last step ends exactly at the stop time
         return self.scenario.start_time + tick * self.scenario.step
 
     @property
@@ -125,8 +151,8 @@ class Simulation:
             for name in self.system.order:
                 self.instances[name] = Instance(name, self.system.interfaces[name], self._work,
                                                 logging_on=self.logging_on)
-            self.coupling = Coupling(self.instances, self.system.links)
-            t0, t1 = self.scenario.start_time, self.scenario.start_time + self.scenario.stop_time
+            self.coupling = Coupling(self.instances, self.system.links, observed_variables(self.system))
+            t0, t1 = self.scenario.start_time, self.scenario.stop_time
             for instance in self.instances.values():
                 instance.setup(t0, t1)
             settings = list(self.system.parameters)
@@ -134,9 +160,11 @@ class Simulation:
                 settings.append(self.system.steering)
             settings += self._events.pop(0, [])
             self.coupling.apply(settings)
+            self.coupling.refresh_all()  # initialization-mode values, for those not yet initialized
             for name in self.system.order:
                 self.coupling.transfer(targets={name})
                 self.instances[name].exit_initialization()
+                self.coupling.refresh(name)
             columns = [column for column, _ in self.system.columns]
             self._recorder = recorder.CsvRecorder(self.result_csv, columns, self.scenario.logging.decimation)
             self._record(final=False)
@@ -200,7 +228,9 @@ class Simulation:
         return self.coupling.read([self._endpoint(dotted)])[0]
 
     def set(self, dotted: str, value) -> None:
-        self.coupling.apply([Setting(self._endpoint(dotted), value)])
+        endpoint = self._endpoint(dotted)
+        self.coupling.apply([Setting(endpoint, value)])
+        self.coupling.refresh(endpoint.component)  # outputs with direct feedthrough may follow
 
     # ------------------------------------------------------------------ internals
     def _check_triggers(self) -> None:
@@ -253,7 +283,7 @@ class Simulation:
             "error": error or None,
             "time_reached": self.time,
             "start_time": sc.start_time,
-            "stop_time": sc.start_time + sc.stop_time,
+            "stop_time": sc.stop_time,
             "base_step": sc.step,
             "algorithm": sc.algorithm,
             "order": self.system.order,

@@ -175,11 +175,22 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             steering = setting(scenario.steering.component, scenario.steering.parameter,
                                scenario.steering.step, "steering.parameter", ("parameter",))
 
+    fed = {(link.target.component, link.target.variable.name): link.source.label for link in links}
+
+    def not_fed(s: Optional[Setting], where: str) -> Optional[Setting]:
+        if s is not None and (s.target.component, s.target.variable.name) in fed:
+            problems.append(f"{source}: {where}: {s.target.label} is fed by the connection from "
+                            f"{fed[s.target.component, s.target.variable.name]}; an event cannot set it "
+                            f"(the connection would overwrite it at the next exchange)")
+            return None
+        return s
+
     events, conditional = {}, []
     for i, ev in enumerate(scenario.events):
         if ev.when is not None:
             watched = endpoint(ev.when.variable, f"events[{i}].when.variable")
-            settings = [setting(*dotted.split(".", 1), raw, f"events[{i}].set.{dotted}", ("parameter", "input"))
+            settings = [not_fed(setting(*dotted.split(".", 1), raw, f"events[{i}].set.{dotted}",
+                                        ("parameter", "input")), f"events[{i}].set.{dotted}")
                         for dotted, raw in ev.set.items()]
             if watched is None or None in settings:
                 continue
@@ -197,13 +208,14 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             conditional.append(Trigger(watched, "above" if ev.when.above is not None else "below",
                                        float(threshold), settings, i))
             continue
-        tick = ev.time / scenario.step
+        tick = (ev.time - scenario.start_time) / scenario.step
         if abs(tick - round(tick)) > 1e-9 * max(1.0, tick):
             problems.append(f"{source}: events[{i}].time {ev.time} is not a multiple of step {scenario.step}")
             continue
         for dotted, raw in ev.set.items():
             component, _, variable = dotted.partition(".")
-            s = setting(component, variable, raw, f"events[{i}].set.{dotted}", ("parameter", "input"))
+            s = not_fed(setting(component, variable, raw, f"events[{i}].set.{dotted}", ("parameter", "input")),
+                        f"events[{i}].set.{dotted}")
             if s is None:
                 continue
             var = s.target.variable
@@ -213,6 +225,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 continue
             events.setdefault(round(tick), []).append(s)
 
+    order = scenario.order or list(scenario.components)
     logged, columns = [], []
     for column, dotted, unit in scenario.logging.columns():
         e = endpoint(dotted, f"logging.variables.{column}")
@@ -241,7 +254,12 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         if scenario.ticks % multiples[name]:
             problems.append(f"{source}: components.{name}.step {step} does not divide the run of "
                             f"{scenario.stop_time} s")
-    order = scenario.order or list(scenario.components)
+    logged_columns = {column for column, _ in columns}
+    for kind, spec in scenario.metrics.items():
+        for key, value in spec.items():
+            if isinstance(value, str) and value not in logged_columns:
+                problems.append(f"{source}: metrics.{kind}.{key}: {value!r} is not a logged column "
+                                f"(logging.variables: {', '.join(sorted(logged_columns))})")
     if problems:
         raise ScenarioError("\n".join(problems))
     return System(scenario=scenario, interfaces=interfaces, links=links, parameters=parameters,

@@ -209,9 +209,6 @@ def test_cli_compare(tmp_path):
     assert cli("compare", a, tmp_path / "missing.csv").returncode == 2
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: an unknown [metrics] kind passes validation; the whole "
-                   "run executes, then postprocess.evaluate raises KeyError: a traceback and exit code 1 "
-                   "(documented as 'comparison failed') instead of 2 (bad input) before running")
 def test_cli_unknown_metric_kind_is_bad_input(fmus_dir, tmp_path):
     path = short_course_change(tmp_path, stop_time=5.0)
     path.write_text(path.read_text().replace("[metrics.course_keeping]", "[metrics.course_keepin]"))

@@ -64,9 +64,6 @@ def test_two_events_at_the_same_time_both_apply(fmus_dir):
     assert tick == 50 and sorted(x.target.variable.name for x in settings) == ["K", "T", "rudder_order"]
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: an event on an input that a connection feeds is "
-                   "accepted, then overwritten by the connection before the step: it silently has no "
-                   "effect (neither refused by system.build nor applied)")
 def test_an_event_on_a_connected_input_is_refused_or_takes_effect(fmus_dir, c_fmus, tmp_path):
     plain = pid_ship(c_fmus)
     ref = cols(plain, fmus_dir, tmp_path / "ref")

@@ -51,10 +51,6 @@ def test_base_rate_pid_steps_every_tick(fmus_dir, c_fmus, tmp_path):
     assert np.all(np.diff(c["pid.n_orders"]) == 1)
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug (multi-rate timing): a slow component stepped at "
-                   "tick k over [t_k, t_k + m h] exposes its outputs at t_k + m h already from row "
-                   "t_k + h on (logged and fed to the fast components m-1 base steps early); with the "
-                   "PID at 0.5 s its orders appear at t = 0.6, 1.1, ... instead of 0.5, 1.0, ...")
 def test_a_slow_components_outputs_appear_at_its_own_communication_points(fmus_dir, c_fmus, tmp_path):
     c = columns(pid_loop(c_fmus, pid_step=0.5), fmus_dir, tmp_path)
     t, n = c["time"], c["pid.n_orders"]

@@ -174,9 +174,6 @@ def test_every_problem_of_a_file_is_reported_at_once():
     assert len(text.splitlines()) == 3
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: [metrics] tables are dict[str, Any]: a misspelt key "
-                   "(setpoint_dge) is neither refused by the scenario nor by postprocess.evaluate; "
-                   "course_keeping silently uses setpoint 0 deg")
 def test_a_misspelt_metric_key_is_refused():
     import numpy as np
     from cosim import postprocess
@@ -195,9 +192,6 @@ def test_a_misspelt_metric_key_is_refused():
         postprocess.evaluate(sc, columns)
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: Scenario.with_variant drops a variant's "
-                   "'parameters' for a component that the same variant replaces in 'components' "
-                   "(the replacement overwrites them after they were merged)")
 def test_variant_parameters_survive_a_component_replacement():
     data = loop_dict()
     data["variants"] = [{"label": "C ship",

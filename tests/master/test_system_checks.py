@@ -61,8 +61,6 @@ def test_unknown_variable_suggests_names_that_contain_it(check):
     assert "did you mean" in text and "rudder_order" in text
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: the 'did you mean' hint only matches substrings "
-                   "(model_description.FmuInterface.variable), so a one-letter typo gets no suggestion")
 def test_unknown_variable_with_a_typo_suggests_the_close_name(check):
     data = loop_dict()
     data["connections"][0]["from"] = "autopilot.rudder_ordr"
@@ -191,9 +189,6 @@ def test_event_time_off_the_grid(check):
     assert "events[1].time 5.05 is not a multiple of step 0.1" in check(data)
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: with algorithm 'jacobi' the 'order' (also the "
-                   "initialization order) is not checked; a missing or unknown component only fails "
-                   "at run time with a bare KeyError, a duplicated one is stepped twice per tick")
 @pytest.mark.parametrize("order", [["disturbances", "ship"], ["disturbances", "ship", "autopilot", "bogus"],
                                    ["ship", "ship", "disturbances", "autopilot"]])
 def test_jacobi_order_must_list_every_component_once(fmus_dir, order):
@@ -201,8 +196,6 @@ def test_jacobi_order_must_list_every_component_once(fmus_dir, order):
         system.build(build_scenario(loop_dict(order=order)), fmus_dir)
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: a component listed twice in a jacobi 'order' is "
-                   "stepped twice per tick (the ship runs 40 s in a 20 s run), silently")
 def test_a_duplicated_order_entry_does_not_change_the_physics(fmus_dir, tmp_path):
     results = {}
     for order in (["ship"], ["ship", "ship"]):
