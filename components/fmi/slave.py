@@ -81,6 +81,7 @@ class _SlaveMethods:
         self._phase = "instantiated"  # -> "initialization" -> "stepping" | "failed"
         self._start_time = 0.0
         self._warned = set()
+        self._inputs_changed = False
         for spec in self.specs:
             self.register_variable(self._variable(spec))
 
@@ -120,8 +121,7 @@ class _SlaveMethods:
                 self.model.on_parameters_changed()
         else:
             setattr(self.model, spec.name, value)
-            if self._phase == "stepping" and hasattr(self.model, "refresh_outputs"):
-                self.model.refresh_outputs()
+            self._inputs_changed = True
 
     def _validation_error(self):
         try:
@@ -220,6 +220,9 @@ class _SlaveMethods:
                                f"calculated parameter and cannot be set")
                 continue
             self._guarded(f"set{kind} {var.name}", lambda vr=vr, value=value: setter([vr], [value]))
+        if self._inputs_changed and self._phase == "stepping" and hasattr(self.model, "refresh_outputs"):
+            self._guarded("refresh outputs after set" + kind, self.model.refresh_outputs)  # once per call
+        self._inputs_changed = False
 
     def set_real(self, vrs, values):
         self._put("Real", lambda v, x: Fmi2Slave.set_real(self, v, x), vrs, values)
