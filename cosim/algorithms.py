@@ -12,10 +12,11 @@ communication points.
   tick k, then all step. Every connection delays a signal by the receiver's step:
   an input is held over [t_k, t_k + m h] at its value at t_k. Outputs computed by a
   step become visible when that step's end is reached.
-* Gauss-Seidel: components step one after the other in ``order``; a component's new
-  outputs are visible as soon as it has stepped, so one due later in the order
-  already receives the outputs that earlier components computed for t_k + m h (no
-  delay on those connections; the others delay as in Jacobi).
+* Gauss-Seidel: components step one after the other in ``order``; the new outputs of
+  a component stepping one base step are visible as soon as it has stepped, so one
+  due later in the order already receives them (no delay on those connections; the
+  others delay as in Jacobi). Slower components' outputs are held until their
+  communication point, as in Jacobi.
 """
 from __future__ import annotations
 
@@ -24,11 +25,18 @@ def due(system, tick: int) -> list[str]:
     return [name for name in system.order if tick % system.multiples[name] == 0]
 
 
+def _step(coupling, system, name: str, tick: int, time_of) -> None:
+    """One doStep of ``name`` from t_k to t_{k+m}: the size is the difference of the two
+    tick times, so the last step ends exactly at the stop time."""
+    m = system.multiples[name]
+    coupling.instances[name].do_step(time_of(tick), time_of(tick + m) - time_of(tick))
+
+
 def jacobi_step(coupling, system, tick: int, time_of) -> None:
     stepping = due(system, tick)
     coupling.transfer(targets=set(stepping))
     for name in stepping:
-        coupling.instances[name].do_step(time_of(tick), system.multiples[name] * system.scenario.step)
+        _step(coupling, system, name, tick, time_of)
     for name in system.order:  # those whose step ends at the next tick: now visible
         if (tick + 1) % system.multiples[name] == 0:
             coupling.refresh(name)
@@ -37,8 +45,12 @@ def jacobi_step(coupling, system, tick: int, time_of) -> None:
 def gauss_seidel_step(coupling, system, tick: int, time_of) -> None:
     for name in due(system, tick):
         coupling.transfer(targets={name})
-        coupling.instances[name].do_step(time_of(tick), system.multiples[name] * system.scenario.step)
-        coupling.refresh(name)
+        _step(coupling, system, name, tick, time_of)
+        if system.multiples[name] == 1:  # its step ends at the next tick: pass it on now
+            coupling.refresh(name)
+    for name in system.order:  # slower ones: visible at their own communication points
+        if system.multiples[name] > 1 and (tick + 1) % system.multiples[name] == 0:
+            coupling.refresh(name)
 
 
 SCHEMES = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}

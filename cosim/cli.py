@@ -100,7 +100,7 @@ def cmd_list(args) -> int:
     for path in sorted(args.scenarios.glob("*.toml")):
         try:
             print(f"{path.stem:24s} {load(path).description}")
-        except ScenarioError as error:
+        except (ScenarioError, ValueError, OverflowError) as error:
             print(f"{path.stem:24s} INVALID: {str(error).splitlines()[0]}")
     return EXIT_OK
 
@@ -139,6 +139,9 @@ def cmd_compare(args) -> int:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     signals = args.signal or [k for k in ref if k != "time" and k in other]
+    if not signals:
+        print(f"error: {args.reference} and {args.result} have no signal in common", file=sys.stderr)
+        return EXIT_BAD_INPUT
     failed = False
     for name in signals:
         if name not in ref or name not in other:

@@ -1,9 +1,9 @@
 """One running FMU: fmpy's FMU2Slave with name-free batched access, log routing and the
 FMI rules about what may still be called after an error.
 
-After an FMU returns fmi2Error (or Discard, which this master treats as a failed
-step) only fmi2Terminate / fmi2FreeInstance and getters may follow; after fmi2Fatal
-nothing at all (FMI 2.0, 2.1.3). Every call goes through ``_call``, which enforces that
+After an FMU returns fmi2Error only fmi2FreeInstance (and getters) may follow; after a
+Discard from fmi2DoStep (a failed step for this master) also fmi2Terminate; after
+fmi2Fatal nothing at all (FMI 2.0, 2.1.3). Every call goes through ``_call``, which enforces that
 and raises ``FmuCallError`` naming the instance, the call and the time.
 """
 from __future__ import annotations
@@ -90,13 +90,15 @@ class Instance:
         if self.state == "fatal" or self.state == "closed":
             raise FmuCallError(self.name, call, self.time, 4 if self.state == "fatal" else 3,
                                f"refused: the instance is {self.state}")
-        if self.state == "error" and not getter:
+        if self.state in ("error", "discarded") and not getter:
             raise FmuCallError(self.name, call, self.time, 3, "refused: the instance reported an error")
         try:
             return function(*args)
         except FMICallException as error:
             status = int(error.status)
-            self.state = "fatal" if status >= 4 else "error"
+            # FMI 2.0 2.1.3: after Error only FreeInstance (and getters); after a Discard from
+            # DoStep also Terminate; after Fatal nothing
+            self.state = "fatal" if status >= 4 else "error" if status == 3 else "discarded"
             raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.get(self.name, "")) from None
 
     def setup(self, start_time: float, stop_time: float):
@@ -134,7 +136,7 @@ class Instance:
             LOG.warning("[%s] left as is after fmi2Fatal: no further call into it", self.name)
             self.state = "closed"
             return
-        if self.state in ("initializing", "stepping", "error"):
+        if self.state in ("initializing", "stepping", "discarded"):
             try:
                 self.slave.terminate()
             except FMICallException:

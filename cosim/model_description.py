@@ -19,7 +19,7 @@ class FmuError(ValueError):
 @dataclass(frozen=True)
 class UnitDefinition:
     name: str
-    exponents: tuple  # exponents of BASE_UNITS
+    exponents: Optional[tuple]  # exponents of BASE_UNITS; None: the FMU declares only the name
     factor: float = 1.0
     offset: float = 0.0
 
@@ -87,7 +87,7 @@ def read(path) -> FmuInterface:
     for u in md.unitDefinitions:
         base = u.baseUnit
         if base is None:
-            units[u.name] = UnitDefinition(u.name, (0,) * len(BASE_UNITS))
+            units[u.name] = UnitDefinition(u.name, None)  # a name only: no base units declared
         else:
             units[u.name] = UnitDefinition(
                 u.name, tuple(int(getattr(base, b) or 0) for b in BASE_UNITS),

@@ -136,11 +136,13 @@ def after_run(sim, plots: bool = True) -> list[str]:
 def with_steering_step(sim, step: float, args):
     from .scenario import ScenarioError
     from .simulation import Simulation
-    data = sim.scenario.model_copy(deep=True)
-    if data.steering is None:
+    from .scenario import from_dict
+    if sim.scenario.steering is None:
         raise ScenarioError(f"{sim.scenario.name}: --steering-step needs a [steering] section in the scenario")
-    data.steering.step = step
-    return Simulation(data, fmus=sim.fmus, out=sim.out, logging_on=sim.logging_on)
+    data = sim.scenario.model_dump(mode="python", by_alias=True, exclude={"source"})
+    data["steering"]["step"] = step
+    changed = from_dict(data, f"{sim.scenario.source} (--steering-step {step})", sim.scenario.source)
+    return Simulation(changed, fmus=sim.fmus, out=sim.out, logging_on=sim.logging_on)
 
 
 def _overlay(scenario: Scenario, runs: list, out: Path) -> list[Path]:

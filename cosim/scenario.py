@@ -58,7 +58,7 @@ class ScenarioError(ValueError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
 
 class Quantity(_Strict):
@@ -182,6 +182,17 @@ class Logging(_Strict):
         items = v.values() if isinstance(v, dict) else v
         for item in items:
             _dotted(item.variable if isinstance(item, Logged) else item, "a logged variable")
+        return v
+
+    @field_validator("variables")
+    @classmethod
+    def _columns(cls, v):
+        names = list(v) if isinstance(v, dict) else list(v)
+        if "time" in names:
+            raise ValueError("'time' is the first column of every result: choose another column name")
+        duplicated = sorted({n for n in names if names.count(n) > 1})
+        if duplicated:
+            raise ValueError(f"logged twice: {', '.join(duplicated)}")
         return v
 
     def columns(self) -> list[tuple[str, str, Optional[str]]]:

@@ -188,14 +188,36 @@ class Simulation:
             raise self._as_simulation_error(error) from None
 
     def run(self, progress: Optional[Callable[[int, int], None]] = None) -> dict:
-        """Initialize (if needed), run to the stop time, close; return the metadata."""
-        if not self.instances:
-            self.initialize()
-        total = self.scenario.ticks
-        while not self.finished:
-            self.step()
-            if progress is not None:
-                progress(self.tick, total)
+        """Initialize (if needed), run to the stop time, close; return the metadata.
+
+        Ctrl-C (SIGINT) is deferred to the end of the current step: the FMUs run in
+        this interpreter, and a KeyboardInterrupt raised inside one would make it fail
+        fatally. The run then stops cleanly with status 'interrupted'."""
+        import signal
+        import threading
+        interrupted = []
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGINT, lambda number, frame: interrupted.append(number))
+        try:
+            if not self.instances:
+                self.initialize()
+            total = self.scenario.ticks
+            while not self.finished:
+                if interrupted:
+                    raise KeyboardInterrupt
+                self.step()
+                if progress is not None:
+                    progress(self.tick, total)
+            if interrupted:
+                raise KeyboardInterrupt
+        except BaseException as error:
+            if self.metadata.get("status") == "running":
+                self._fail(error)
+            raise
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
         self.close()
         return self.metadata
 
@@ -207,6 +229,8 @@ class Simulation:
         if self._work is not None:
             shutil.rmtree(self._work, ignore_errors=True)
         if not self.metadata or self.metadata.get("status") == "running":
+            if status == "completed" and not self.finished:
+                status = "stopped"  # closed before the stop time (step-by-step use)
             self._write_metadata(status)
 
     def __enter__(self):

@@ -79,6 +79,8 @@ def _value(component: str, var: Variable, raw, interface: FmuInterface, where: s
     if expected is float and isinstance(raw, (int, float)) and not isinstance(raw, bool):
         return float(raw)
     if expected is int and isinstance(raw, int) and not isinstance(raw, bool):
+        if not -2 ** 31 <= raw < 2 ** 31:
+            raise ScenarioError(f"{where}: {component}.{var.name} = {raw} does not fit an FMI Integer (32 bit)")
         return raw
     if expected is bool and isinstance(raw, bool):
         return raw
@@ -193,6 +195,12 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                                         ("parameter", "input")), f"events[{i}].set.{dotted}")
                         for dotted, raw in ev.set.items()]
             if watched is None or None in settings:
+                continue
+            fixed = [x.target.label for x in settings
+                     if x.target.variable.causality == "parameter" and x.target.variable.variability != "tunable"]
+            if fixed:
+                problems.append(f"{source}: events[{i}]: {', '.join(fixed)}: a conditional event fires during "
+                                f"the run, and only tunable parameters and inputs can change then")
                 continue
             if watched.variable.type not in ("Real", "Integer"):
                 problems.append(f"{source}: events[{i}].when: {watched.label} is {watched.variable.type}; "

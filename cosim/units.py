@@ -54,8 +54,10 @@ IDENTITY = Conversion()
 
 
 def resolve(unit: str, definitions: dict) -> UnitDefinition | None:
-    if unit in definitions:
-        return definitions[unit]
+    """The FMU's definition if it gives base units, else the table's, else None."""
+    defined = definitions.get(unit)
+    if defined is not None and defined.exponents is not None:
+        return defined
     return KNOWN.get(unit)
 
 

@@ -62,7 +62,8 @@ def test_an_fmu_error_mid_run_stops_the_master(fmus_dir, tmp_path, fmi_calls):
     assert {n: i.state for n, i in sim.instances.items()} == dict.fromkeys(sim.instances, "closed")
     ship = [call for who, call in fmi_calls if who == "ship"]
     failing = max(i for i, call in enumerate(ship) if call == "setReal")
-    assert ship[failing + 1:] == ["terminate", "freeInstance"], ship[failing - 2:]
+    # FMI 2.0 2.1.3: after fmi2Error only fmi2FreeInstance (fmi2Terminate only after a Discard)
+    assert ship[failing + 1:] == ["freeInstance"], ship[failing - 2:]
     assert ship.count("doStep") == 50
     # and the Instance refuses anything further itself
     with pytest.raises(FmuCallError, match="refused"):
