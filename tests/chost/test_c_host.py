@@ -1,0 +1,90 @@
+"""Our FMUs loaded by a plain C host (dlopen, no Python in the process): the status shim
+loads libpython (NFAD_FMU_LIBPYTHON), the embedded interpreter finds the packages of
+the Python named by PYTHONHOME / PYTHONPATH. docs/fmus.md: 'Loading from a C host'."""
+import math
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import fmpy
+import pytest
+
+HERE = Path(__file__).resolve().parent
+DEG = math.pi / 180.0
+
+
+def libpython() -> Path:
+    name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
+    return Path(sysconfig.get_config_var("LIBDIR")) / name
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc is needed for the C host")
+    if not libpython().exists():
+        pytest.skip(f"this Python has no shared libpython ({libpython()})")
+    out = tmp_path_factory.mktemp("chost") / "host"
+    subprocess.run(["gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(out), str(HERE / "host.c"), "-ldl"],
+                   check=True, capture_output=True, text=True)
+    return out
+
+
+def c_host_env():
+    import numpy
+    site = str(Path(numpy.__file__).resolve().parents[1])  # the site-packages with our requirements
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    env.update(NFAD_FMU_LIBPYTHON=str(libpython()), PYTHONHOME=sys.base_prefix, PYTHONPATH=site)
+    return env
+
+
+def run_host(host, fmu, tmp_path, vr_in, value, vr_out, steps=100, h=0.1, env=None):
+    md = fmpy.read_model_description(str(fmu))
+    directory = tmp_path / md.coSimulation.modelIdentifier
+    fmpy.extract(str(fmu), str(directory))
+    run = subprocess.run([str(host), str(directory), md.coSimulation.modelIdentifier, md.guid,
+                          str(vr_in), repr(value), str(vr_out), str(steps), repr(h)],
+                         capture_output=True, text=True, timeout=120, env=env or c_host_env())
+    return run
+
+
+def vr(fmu, name):
+    return next(v.valueReference for v in fmpy.read_model_description(str(fmu)).modelVariables
+                if v.name == name)
+
+
+def test_ship_plant_in_a_c_host_matches_fmpy(host, built_fmus, tmp_path):
+    fmu = built_fmus["ShipPlant"]
+    run = run_host(host, fmu, tmp_path, vr(fmu, "rudder_order"), 20 * DEG, vr(fmu, "heading"))
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.split("\n")
+    values = [tuple(map(float, line.split())) for line in lines if line and not line.startswith("status")]
+    assert len(values) == 100 and values[-1][0] == pytest.approx(10.0)
+    reference = fmpy.simulate_fmu(str(fmu), stop_time=10.0, output_interval=0.1,
+                                  start_values={"rudder_order": 20 * DEG}, output=["heading"])
+    assert values[-1][1] == pytest.approx(float(reference["heading"][-1]), abs=1e-12)
+    assert values[-1][1] > 0.0
+    # the refused non-finite input came back as fmi2Error (3), with the message logged
+    assert "status_of_bad_input 3" in run.stdout
+    assert "refused rudder_order" in run.stderr
+
+
+@pytest.mark.parametrize("name,inp,out", [("Disturbances", "heading", "disturbance_rudder"),
+                                          ("NfadAutopilot", "heading_setpoint", "rudder_order")])
+def test_every_fmu_steps_in_a_c_host(host, built_fmus, tmp_path, name, inp, out):
+    fmu = built_fmus[name]
+    run = run_host(host, fmu, tmp_path, vr(fmu, inp), 50 * DEG, vr(fmu, out), steps=50)
+    assert run.returncode == 0, run.stderr
+    values = [float(line.split()[1]) for line in run.stdout.split("\n") if line and not line.startswith("status")]
+    assert len(values) == 50 and all(math.isfinite(v) for v in values)
+
+
+def test_without_libpython_the_c_host_gets_a_clear_failure(host, built_fmus, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "NFAD_FMU_LIBPYTHON"}
+    fmu = built_fmus["ShipPlant"]
+    run = run_host(host, fmu, tmp_path, vr(fmu, "rudder_order"), 0.1, vr(fmu, "heading"), env=env)
+    assert run.returncode == 3
+    assert "Py" in run.stderr  # the loader's message names the missing Python symbol
