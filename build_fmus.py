@@ -11,7 +11,8 @@ For each FMU:
    modelDescription is completed by components/fmi/model_description.py;
 4. replace the linux64 binary by the status shim (fmi_shim/), which forwards to the
    pythonfmu binary and maps logged errors to fmi2Error;
-5. validate with fmpy.validation.validate_fmu: any problem fails the build.
+5. validate with fmpy.validation.validate_fmu: any problem fails the build;
+6. documentation/index.html: variables, units and equations (tools/fmu_documentation.py).
 
 It also compiles the two third-party C FMUs of tests/thirdparty/ (a linear Nomoto ship
 and a plain PID autopilot, in degrees, not built with pythonfmu) into fmus/thirdparty/,
@@ -85,6 +86,13 @@ def _stage(spec: FmuSpec, stage: Path, library: str) -> Path:
     return script
 
 
+def _description(spec: FmuSpec) -> str:
+    text = (COMPONENTS / spec.script).read_text()
+    start = text.index("description = (") + len("description = (")
+    joined = "".join(part.strip().strip('"') for part in text[start:text.index(")\n", start)].split("\n"))
+    return " ".join(joined.split())
+
+
 def build_one(spec: FmuSpec, out_dir: Path, shim: Path | None) -> Path:
     from pythonfmu import FmuBuilder
 
@@ -93,11 +101,14 @@ def build_one(spec: FmuSpec, out_dir: Path, shim: Path | None) -> Path:
         stage = Path(tmp) / "stage"
         stage.mkdir()
         script = _stage(spec, stage, library)
+        from tools.fmu_documentation import write as write_documentation
+        documentation = write_documentation(spec.name, _description(spec), Path(tmp) / "documentation").parent
         sys.path.insert(0, str(stage))
         try:
             fmu = FmuBuilder.build_FMU(
                 script, dest=Path(tmp),
                 project_files=[stage / library, stage / "requirements.txt"],
+                documentation_folder=documentation,
                 canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         finally:
             sys.path.remove(str(stage))

@@ -286,3 +286,13 @@ def test_variables_doc_is_up_to_date():
     run = subprocess.run([sys.executable, "tools/variables_doc.py", "--check"], capture_output=True,
                          text=True, cwd=str(__import__("pathlib").Path(__file__).resolve().parents[2]))
     assert run.returncode == 0, run.stdout + run.stderr
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_documentation_lists_every_variable_and_cites_the_paper(built_fmus, name):
+    with zipfile.ZipFile(built_fmus[name]) as z:
+        page = z.read("documentation/index.html").decode()
+    md = fmpy.read_model_description(str(built_fmus[name]))
+    missing = [v.name for v in md.modelVariables if f"<code>{v.name}</code>" not in page]
+    assert not missing, missing
+    assert "eq. " in page and "<h2>Equations" in page
