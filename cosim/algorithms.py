@@ -26,10 +26,14 @@ def due(system, tick: int) -> list[str]:
 
 
 def _step(coupling, system, name: str, tick: int, time_of) -> None:
-    """One doStep of ``name`` from t_k to t_{k+m}: the size is the difference of the two
-    tick times, so the last step ends exactly at the stop time."""
+    """One doStep of ``name`` from t_k: its step m h, the same every time (as other
+    masters pass it; an FMU summing its steps sees one constant), except the last,
+    which ends exactly at the stop time."""
     m = system.multiples[name]
-    coupling.instances[name].do_step(time_of(tick), time_of(tick + m) - time_of(tick))
+    size = m * system.scenario.step
+    if tick + m >= system.scenario.ticks:
+        size = time_of(system.scenario.ticks) - time_of(tick)
+    coupling.instances[name].do_step(time_of(tick), size)
 
 
 def jacobi_step(coupling, system, tick: int, time_of) -> None:

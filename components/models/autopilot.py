@@ -19,7 +19,7 @@ Signal path at a steering instant t_k (all angles in radians unless said otherwi
 
 Steering instants are t_k = t0 + k * steering_step (from the integer k, never
 accumulated); the order at t0 is computed in initialize(). An instant is acted on at the
-end of the first host step that ends at or after it (within 1e-9 * steering_step); an
+end of the first host step that ends at or after it (within 1e-6 * steering_step); an
 instant acted on after it was due is counted in ``late_steering_instants``. A host step
 spanning several instants acts on each of them in turn (same held inputs). With
 steering_step = 0 every host step end is an instant and the host step is the PID dt.
@@ -259,7 +259,7 @@ class NfadAutopilot:
             if h > 0.0:
                 self._act(h)  # every host step end is an instant, dt = host step
             return
-        tol = 1e-9 * ts
+        tol = 1e-6 * ts  # hosts that accumulate time (t += h) drift by more than 1e-9 ts
         while True:
             t_k = self._t0 + self._next_k * ts  # from the integer count, never accumulated
             if t_k > t_end + tol:

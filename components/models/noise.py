@@ -24,8 +24,10 @@ import math
 import numpy as np
 
 #: Relative tolerance (in units of Ts) for deciding that a time is on a boundary.
-#: ``0.1 + 0.1 + 0.1 + 0.1 + 0.1 = 0.49999999999999994`` must count as ``0.5``.
-BOUNDARY_TOLERANCE = 1e-9
+#: ``0.1 + 0.1 + 0.1 + 0.1 + 0.1 = 0.49999999999999994`` must count as ``0.5``, and
+#: hosts that accumulate time (ecos: t += h) drift by more than 1e-9 Ts over a
+#: 3000 s run (measured: a gust sample taken one sample late at t = 1754.5 s).
+BOUNDARY_TOLERANCE = 1e-6
 
 
 def sample_index(t: float, t0: float, sample_time: float) -> int:

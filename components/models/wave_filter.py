@@ -40,8 +40,9 @@ PAPER_SAMPLE_TIME = 0.5
 PAPER_SEED = 23341
 
 NUMERATORS = ("s", "constant")
-#: A time within this fraction of Ts after a noise boundary is taken as on it.
-BOUNDARY_EPS = 1e-9
+#: A time within this fraction of Ts after a noise boundary is taken as on it
+#: (the same tolerance as the noise clock: hosts that accumulate time drift).
+BOUNDARY_EPS = 1e-6
 
 
 def continuous_variance(intensity: float, gain: float, a1: float, a0: float,
