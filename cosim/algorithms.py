@@ -6,7 +6,8 @@ step at tick k first receives its inputs from the current outputs of its sources
 
 A component's outputs are visible (to connections and logging) as they were at its
 latest communication point: a slow component's outputs are held between its own
-communication points.
+communication points. ``output_visibility = "after_step"`` shows them as soon as it
+has stepped instead, as OSP's libcosim and ecos do (m - 1 base steps earlier).
 
 * Jacobi (default): all components due at tick k read the outputs as they were at
   tick k, then all step. Every connection delays a signal by the receiver's step:
@@ -41,8 +42,9 @@ def jacobi_step(coupling, system, tick: int, time_of) -> None:
     coupling.transfer(targets=set(stepping))
     for name in stepping:
         _step(coupling, system, name, tick, time_of)
+    after_step = system.scenario.output_visibility == "after_step"
     for name in system.order:  # those whose step ends at the next tick: now visible
-        if (tick + 1) % system.multiples[name] == 0:
+        if (tick + 1) % system.multiples[name] == 0 or (after_step and name in stepping):
             coupling.refresh(name)
 
 
@@ -50,8 +52,8 @@ def gauss_seidel_step(coupling, system, tick: int, time_of) -> None:
     for name in due(system, tick):
         coupling.transfer(targets={name})
         _step(coupling, system, name, tick, time_of)
-        if system.multiples[name] == 1:  # its step ends at the next tick: pass it on now
-            coupling.refresh(name)
+        if system.multiples[name] == 1 or system.scenario.output_visibility == "after_step":
+            coupling.refresh(name)  # its step ends at the next tick (or OSP semantics): pass it on now
     for name in system.order:  # slower ones: visible at their own communication points
         if system.multiples[name] > 1 and (tick + 1) % system.multiples[name] == 0:
             coupling.refresh(name)

@@ -40,6 +40,9 @@ def cmd_run(args) -> int:
 
     path = _scenario_path(args.scenario, args.scenarios)
     try:
+        if path.suffix == ".ssp":
+            from . import ssp
+            path = ssp.load(path)
         sim = simulation.Simulation(path, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging)
         if args.steering_step is not None:
             sim = postprocess.with_steering_step(sim, args.steering_step, args)
@@ -92,6 +95,29 @@ def _run_study(sim, args) -> int:
     print(f"results in {sim.out}/")
     for line in lines:
         print(line)
+    return EXIT_OK
+
+
+def cmd_export_ssp(args) -> int:
+    from . import ssp
+    from .scenario import ScenarioError, load
+    try:
+        scenario = load(_scenario_path(args.scenario, args.scenarios))
+        if args.variant is not None:
+            labels = [v.label for v in scenario.variants]
+            if args.variant not in labels:
+                print(f"error: no variant {args.variant!r} (variants: {labels})", file=sys.stderr)
+                return EXIT_BAD_INPUT
+            scenario = scenario.with_variant(scenario.variants[labels.index(args.variant)])
+        fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
+        out = args.out or Path(f"{scenario.name}.ssp")
+        archive, skipped = ssp.export(scenario, fmus, out)
+    except ScenarioError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"wrote {archive}")
+    for item in skipped:
+        print(f"  not exported: {item}")
     return EXIT_OK
 
 
@@ -165,7 +191,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("-v", "--verbose", action="store_true", help="show FMU log messages of every level")
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario: results CSV, metadata JSON, metrics and plots")
-    run.add_argument("scenario", help="a scenario file, or the name of one in --scenarios")
+    run.add_argument("scenario", help="a scenario file (.toml, or an SSP 1.0 archive .ssp), or the name "
+                                      "of one in --scenarios")
     run.add_argument("--out", type=Path, default=None, help="results folder (default results/<scenario>)")
     run.add_argument("--fmus", type=Path, default=None,
                      help="folder that {fmus} in the scenario refers to (default: fmus/ beside scenarios/)")
@@ -176,6 +203,14 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--fmu-logging", action="store_true", help="instantiate FMUs with loggingOn")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
+    exp = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, parameter "
+                                            "sets, unit transformations, OSP step annotations)")
+    exp.add_argument("scenario", help="a scenario file, or the name of one in --scenarios")
+    exp.add_argument("--variant", default=None, help="export this variant of a study")
+    exp.add_argument("--out", type=Path, default=None, help="the .ssp file (default <scenario>.ssp)")
+    exp.add_argument("--fmus", type=Path, default=None, help="folder that {fmus} refers to")
+    exp.add_argument("--scenarios", type=Path, default=root / "scenarios")
+    exp.set_defaults(func=cmd_export_ssp)
     ls = sub.add_parser("list", help="list the scenarios")
     ls.add_argument("--scenarios", type=Path, default=root / "scenarios")
     ls.set_defaults(func=cmd_list)

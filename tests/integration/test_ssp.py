@@ -1,0 +1,104 @@
+"""SSP 1.0 export and import: the course_change loop exported and run by ecos (through
+ecospy's SSP loader) and by our master from the same archive."""
+import math
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim import cli, scenario as scenario_mod, simulation, ssp
+from cosim.postprocess import read_csv
+
+ecospy = pytest.importorskip("ecospy")
+REPO = Path(__file__).resolve().parents[2]
+STOP = 300.0
+
+
+@pytest.fixture(scope="module")
+def fmus(built_fmus):
+    folder = built_fmus["ShipPlant"].parent
+    if not (folder / "thirdparty" / "LinearNomotoShip.fmu").exists():
+        from tests.thirdparty.build import build_c_fmu
+        for source in ("linear_nomoto_ship", "plain_pid_autopilot"):
+            build_c_fmu(REPO / "tests" / "thirdparty" / source, folder / "thirdparty")
+    return folder
+
+
+def run_ecos(archive, names, stop=STOP, h=0.1):
+    sim = ecospy.EcosSimulation(step_size=h, ssp_path=str(archive))
+    rows = []
+    try:
+        sim.init(parameter_set=ssp.PARAMETER_SET)
+        for k in range(round(stop / h) + 1):
+            rows.append([sim.get_real(n.replace(".", "::")) for n in names])
+            if k < round(stop / h):
+                sim.step()
+    finally:
+        sim.terminate()
+        sim.free()
+    return np.array(rows)
+
+
+def test_course_change_exported_runs_the_same_in_ecos_and_in_our_master(fmus, tmp_path):
+    sc = scenario_mod.load(REPO / "scenarios" / "course_change.toml").model_copy(update={"stop_time": STOP})
+    archive, skipped = ssp.export(sc, fmus, tmp_path / "cc.ssp")
+    assert skipped == []
+    with zipfile.ZipFile(archive) as z:
+        names = set(z.namelist())
+    assert {"SystemStructure.ssd", "resources/ShipPlant.fmu", "resources/autopilot.ssv"} <= names
+    ours = read_csv(simulation.run(sc, fmus=fmus, out=tmp_path / "ours").result_csv)
+    signals = ["ship.heading", "autopilot.rudder_order"]
+    theirs = run_ecos(archive, signals)
+    for i, name in enumerate(signals):
+        assert np.max(np.abs(theirs[:, i] - ours[name])) < 1e-9, name
+    back = simulation.run(ssp.load(archive), out=tmp_path / "back")
+    again = read_csv(back.result_csv)
+    assert np.array_equal(again["ship.heading"], ours["ship.heading"])  # bit-identical round trip
+
+
+def test_unit_conversions_and_step_hints_survive(fmus, tmp_path):
+    """The swap case with the C ship in degrees: LinearTransformation on the connections;
+    a 0.5 s autopilot step as StepSizeHint. With the default output_visibility the same
+    run differs from ecos by 2.8e-3 rad (ecos shows the autopilot's new order 0.4 s
+    earlier, right after its step); with 'after_step' they agree."""
+    sc = scenario_mod.load(REPO / "scenarios" / "swap.toml")
+    case = sc.with_variant(next(v for v in sc.variants if v.label == "C ship"))
+    data = case.model_dump(mode="python", by_alias=True, exclude={"source"})
+    data["stop_time"] = STOP
+    data["components"]["autopilot"]["step"] = 0.5
+    data["steering"]["step"] = 0.0  # the autopilot acts at each of its own steps
+    data["output_visibility"] = "after_step"  # OSP engines' multi-rate semantics
+    case = scenario_mod.from_dict(data, "swap C ship", sc.source)
+    archive, skipped = ssp.export(case, fmus, tmp_path / "swap.ssp")
+    assert skipped == []
+    text = zipfile.ZipFile(archive).read("SystemStructure.ssd").decode()
+    assert "LinearTransformation" in text and 'StepSizeHint value="0.5"' in text
+    imported = ssp.load(archive)
+    assert imported.components["autopilot"].step == 0.5
+    ours = read_csv(simulation.run(case, fmus=fmus, out=tmp_path / "ours").result_csv)
+    theirs = run_ecos(archive, ["ship.psi_deg"])
+    deviation = np.max(np.abs(np.radians(theirs[:, 0]) - ours["heading"]))
+    print(f"swap with a 0.5 s autopilot: ecos vs cosim heading deviation {deviation:.3g} rad")
+    assert deviation < 1e-9
+
+
+def test_cli_exports_and_runs_an_ssp(fmus, tmp_path):
+    archive = tmp_path / "steering.ssp"
+    assert cli.main(["export-ssp", "steering_step", "--variant", "8 s", "--fmus", str(fmus),
+                     "--out", str(archive)]) == 0
+    assert cli.main(["run", str(archive), "--out", str(tmp_path / "run"), "-q", "--no-plots"]) == 0
+    assert cli.main(["export-ssp", "steering_step", "--variant", "9 s", "--fmus", str(fmus)]) == 2
+
+
+def test_a_broken_archive_is_refused_with_its_name(tmp_path):
+    bad = tmp_path / "bad.ssp"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(scenario_mod.ScenarioError, match="bad.ssp"):
+        ssp.load(bad)
+    evil = tmp_path / "evil.ssp"
+    with zipfile.ZipFile(evil, "w") as z:
+        z.writestr("../outside.txt", "x")
+    with pytest.raises(scenario_mod.ScenarioError, match="outside"):
+        ssp.load(evil, work_dir=tmp_path / "work")
+    assert not (tmp_path / "outside.txt").exists()
