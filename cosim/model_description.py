@@ -75,6 +75,17 @@ def read(path) -> FmuInterface:
     path = Path(path)
     if not path.is_file():
         raise FmuError(f"{path}: no such FMU file")
+    import zipfile
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+    except (zipfile.BadZipFile, OSError) as error:
+        raise FmuError(f"{path}: not an FMU (zip) archive: {error}") from None
+    unsafe = [n for n in names if n.startswith(("/", "\\")) or ".." in n.replace("\\", "/").split("/")
+              or (len(n) > 1 and n[1] == ":")]
+    if unsafe:
+        raise FmuError(f"{path}: unsafe entries that would be written outside the extraction folder: "
+                       f"{', '.join(unsafe[:5])}")
     try:
         md = fmpy.read_model_description(str(path), validate=True)
     except Exception as error:  # fmpy raises many kinds for broken archives / XML
@@ -102,6 +113,11 @@ def read(path) -> FmuInterface:
             name=v.name, value_reference=int(v.valueReference), type=v.type,
             causality=v.causality, variability=v.variability, unit=unit or None, start=v.start,
             description=v.description or "")
+    binary = f"binaries/linux64/{md.coSimulation.modelIdentifier}.so"
+    import platform
+    if platform.system() == "Linux" and binary not in names:
+        raise FmuError(f"{path}: has no {binary} (modelIdentifier {md.coSimulation.modelIdentifier!r}): "
+                       f"it cannot run on this platform")
     experiment = md.defaultExperiment
     step = float(experiment.stepSize) if experiment is not None and experiment.stepSize else None
     return FmuInterface(

@@ -254,6 +254,14 @@ class Scenario(_Strict):
     compare: Optional[Compare] = None
     source: Optional[Path] = Field(None, exclude=True)
 
+    @field_validator("name")
+    @classmethod
+    def _file_name(cls, v):
+        import re
+        if not re.fullmatch(r"[A-Za-z0-9_.-]{1,100}", v) or v in (".", ".."):
+            raise ValueError(f"name {v!r} names the results files: use 1-100 letters, digits, '_', '-', '.'")
+        return v
+
     @model_validator(mode="after")
     def _consistent(self):
         if not self.components:
@@ -272,6 +280,8 @@ class Scenario(_Strict):
         if not self.stop_time > self.start_time:
             raise ValueError(f"stop_time {self.stop_time} must be after start_time {self.start_time}")
         ticks = (self.stop_time - self.start_time) / self.step
+        if not math.isfinite(ticks) or ticks > 1e12:
+            raise ValueError(f"(stop_time - start_time) / step = {ticks} steps is not a usable number of steps")
         if abs(ticks - round(ticks)) > 1e-9 * max(1.0, ticks):
             raise ValueError(f"stop_time - start_time = {self.stop_time - self.start_time} is not a whole "
                              f"number of steps of {self.step}")
@@ -292,7 +302,7 @@ class Scenario(_Strict):
         """This scenario with one variant's changes applied (validated again)."""
         data = self.model_dump(mode="python", by_alias=True,
                                exclude={"source", "variants", "references", "compare"})
-        data["name"] = f"{self.name}_{_slug(variant.label)}"
+        data["name"] = f"{self.name}_{_slug(variant.label)}"[:100]
         if variant.steering is not None:
             data["steering"] = variant.steering.model_dump(mode="python", by_alias=True)
         if variant.steering_step is not None:

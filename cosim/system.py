@@ -3,6 +3,7 @@ anything runs. Every problem is collected and reported at once, naming the file,
 component, the variable and what was expected."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
@@ -77,7 +78,13 @@ def _value(component: str, var: Variable, raw, interface: FmuInterface, where: s
         return convert(raw.value)
     expected = _TYPE_OF.get(var.type)
     if expected is float and isinstance(raw, (int, float)) and not isinstance(raw, bool):
-        return float(raw)
+        try:
+            value = float(raw)
+        except OverflowError:
+            value = math.inf
+        if not math.isfinite(value):
+            raise ScenarioError(f"{where}: {component}.{var.name} = {raw!r} is not a finite Real")
+        return value
     if expected is int and isinstance(raw, int) and not isinstance(raw, bool):
         if not -2 ** 31 <= raw < 2 ** 31:
             raise ScenarioError(f"{where}: {component}.{var.name} = {raw} does not fit an FMI Integer (32 bit)")
@@ -254,7 +261,8 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
     for name, comp in scenario.components.items():
         step = comp.step if comp.step is not None else scenario.step
         multiple = step / scenario.step
-        if abs(multiple - round(multiple)) > 1e-9 * max(1.0, multiple) or round(multiple) < 1:
+        if not math.isfinite(multiple) or multiple > 1e12 or \
+                abs(multiple - round(multiple)) > 1e-9 * max(1.0, multiple) or round(multiple) < 1:
             problems.append(f"{source}: components.{name}.step {step} is not an integer multiple of the "
                             f"base step {scenario.step}")
             continue

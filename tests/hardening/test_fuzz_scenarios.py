@@ -28,10 +28,10 @@ from cosim.scenario import ScenarioError
 
 from tests.master.conftest import loop_dict, ship_alone_dict, to_toml, write_toml
 
-from .conftest import nfad
+from .conftest import nfad, nfad_inline
 
-FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-FEW = settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+FUZZ = settings(max_examples=150, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+FEW = settings(max_examples=8, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 # tokens at least one of which every ScenarioError message must contain (a key or a component)
 KEY_TOKENS = ("key '", "components.", "connections[", "events[", "logging.", "metrics.", "steering",
@@ -138,7 +138,8 @@ def mutate(data: dict, draw) -> str:
     """Apply one random mutation in place (a no-op where an earlier mutation removed
     what it needs); a short label of what was done."""
     kind = draw(st.sampled_from(["drop", "add", "retype", "time", "component_step", "event_time",
-                                 "steering", "decimation", "rename", "fmu"]))
+                                 "steering", "decimation", "rename", "fmu",  # and, reaching build:
+                                 "rename", "rename", "param", "param", "assume_unit", "component_step"]))
     components = _dicts(data.get("components"))
     tables = sorted(k for k, v in components.items() if isinstance(v, dict))
     if kind == "drop" and list(leaves(data)):
@@ -205,6 +206,17 @@ def mutate(data: dict, draw) -> str:
             order[draw(st.integers(0, len(order) - 1))] = draw(names)
         else:
             kind += "(noop)"
+    elif kind == "param" and tables:
+        table = components[draw(st.sampled_from(tables))]
+        if not isinstance(table.get("parameters", {}), dict):
+            table["parameters"] = {}
+        value = draw(st.one_of(scalars, st.fixed_dictionaries(
+            {"value": numbers, "unit": st.one_of(st.sampled_from(["deg", "rad", "s", "kn", "m", "degC", "1",
+                                                                  "", "furlong"]), st.text(max_size=5))})))
+        table.setdefault("parameters", {})[draw(variables)] = value
+    elif kind == "assume_unit" and any(isinstance(c, dict) for c in _lists(data.get("connections"))):
+        c = draw(st.sampled_from([c for c in data["connections"] if isinstance(c, dict)]))
+        c["assume_unit"] = draw(st.one_of(st.sampled_from(["deg", "rad", "s", "m/s", ""]), st.text(max_size=4)))
     elif kind == "fmu" and tables:
         name = draw(st.sampled_from(tables))
         components[name]["fmu"] = draw(st.one_of(
@@ -228,10 +240,14 @@ def check_scenario_error(error: ScenarioError, source: str, data: dict) -> None:
     assert text.strip(), "empty ScenarioError message"
     assert source in text, f"the message does not name the source {source!r}: {text!r}"
     components = [name for name in (data.get("components") or {}) if isinstance(name, str) and name]
-    for line in text.splitlines():
-        assert line.startswith(source), f"a line of the message does not start with the source: {line!r}"
+    assert text.startswith(source), f"the message does not start with the source: {text!r}"
+    # one problem a line, each starting with the source (a line not starting with it is
+    # the rest of a problem whose quoted user text held a line break)
+    problems = [line for line in text.split("\n") if line.startswith(source)]
+    assert problems
+    for line in problems:
         assert any(t in line for t in KEY_TOKENS) or any(c in line for c in components), \
-            f"a line names no key and no component: {line!r}"
+            f"a problem names no key and no component: {line!r}"
 
 
 # ---------------------------------------------------------------------------- (a) files
@@ -240,8 +256,6 @@ def load_only_scenario_error(path: Path):
         scenario_mod.load(path)
     except ScenarioError as error:
         assert str(error).startswith(str(path)), str(error)
-        for line in str(error).splitlines():
-            assert line.startswith(str(path)) or not line.strip() or line.startswith(" "), line
         return "refused"
     return "accepted"
 
@@ -316,7 +330,7 @@ def test_files_that_are_not_files(tmp_path):
 STATS = {"examples": 0, "accepted": 0, "refused_validation": 0, "refused_build": 0}
 
 
-@FUZZ
+@settings(FUZZ, max_examples=200)
 @given(case=mutated())
 def test_mutated_scenarios_are_refused_cleanly_or_accepted(fmus_dir, case):
     base, done, data = case
@@ -397,8 +411,6 @@ def test_cli_on_fuzzed_files_exits_2_without_traceback(tmp_path, fmus_dir, data)
 BIG = 10 ** 400  # TOML integers have no size limit in Python's tomllib
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: Scenario._consistent rounds an infinite tick count "
-                                       "(stop_time - start_time) / step -> OverflowError, not ScenarioError")
 @pytest.mark.parametrize("times", [dict(stop_time=1e308, step=1e-10),
                                    dict(start_time=-1e308, stop_time=1e308, step=1.0),
                                    dict(stop_time=1.0, step=5e-324)], ids=["ratio", "range", "denormal"])
@@ -408,8 +420,6 @@ def test_overflowing_tick_count_is_a_scenario_error(times):
         scenario_mod.from_dict(data, "<overflow>")
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: system.build rounds an infinite component step multiple "
-                                       "-> OverflowError, not ScenarioError")
 def test_overflowing_component_step_is_a_scenario_error(fmus_dir):
     data = ship_alone_dict()
     data["components"]["ship"]["step"] = 1e308
@@ -420,8 +430,6 @@ def test_overflowing_component_step_is_a_scenario_error(fmus_dir):
         system_mod.build(scenario, fmus_dir)
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: system._value does float(int) on a huge integer for a "
-                                       "Real variable -> OverflowError, not ScenarioError")
 def test_overflowing_integer_for_a_real_parameter_is_a_scenario_error(fmus_dir):
     data = ship_alone_dict()
     data["components"]["ship"]["parameters"] = {"T": BIG}
@@ -440,14 +448,12 @@ OVERFLOW_FILES = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: the OverflowErrors above escape `nfad run` as a "
-                                       "traceback (exit 1) instead of exit 2")
 @pytest.mark.parametrize("case", sorted(OVERFLOW_FILES))
-def test_cli_on_overflowing_numbers_exits_2(case, tmp_path, fmus_dir):
+def test_cli_on_overflowing_numbers_exits_2(case, tmp_path, fmus_dir, capsys):
     path = tmp_path / f"{case}.toml"
     path.write_text(OVERFLOW_FILES[case])
-    code, out, err = nfad("run", path, "--fmus", fmus_dir, "-q", "--no-plots", "--out", tmp_path / "out",
-                          tmpdir=tmp_path)
+    code, out, err = nfad_inline(capsys, "run", path, "--fmus", fmus_dir, "-q", "--no-plots",
+                                 "--out", tmp_path / "out")
     assert "Traceback" not in err and code == 2, (code, err[-500:])
 
 
@@ -456,20 +462,14 @@ def test_cli_on_overflowing_numbers_exits_2(case, tmp_path, fmus_dir):
 BAD_NAMES = {"slash": "a/b", "absolute": "/x/abs", "nul": "x\x00y", "too_long": "n" * 300}
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: a scenario name with '/', NUL or 300 characters is "
-                                       "accepted, then `nfad run` fails with a traceback (mkdtemp / "
-                                       "metadata write outside the try) instead of exit 2")
 @pytest.mark.parametrize("case", sorted(BAD_NAMES))
-def test_cli_scenario_names_that_are_not_file_names(case, tmp_path, fmus_dir):
+def test_cli_scenario_names_that_are_not_file_names(case, tmp_path, fmus_dir, capsys):
     path = write_toml(tmp_path / "named.toml", ship_alone_dict(stop_time=0.2, name=BAD_NAMES[case]))
-    code, out, err = nfad("run", path, "--fmus", fmus_dir, "-q", "--no-plots", "--out", tmp_path / "out",
-                          tmpdir=tmp_path)
+    code, out, err = nfad_inline(capsys, "run", path, "--fmus", fmus_dir, "-q", "--no-plots",
+                                 "--out", tmp_path / "out")
     assert "Traceback" not in err and code == 2, (code, err[-500:])
 
 
-@pytest.mark.xfail(strict=True, reason="cosim bug: the scenario name goes into the FMU extraction folder "
-                                       "(mkdtemp prefix); a name with '#', '%', '?' or non-ASCII makes the "
-                                       "pythonfmu FMUs crash the whole process (SIGSEGV) at fmi2Instantiate")
 @pytest.mark.parametrize("name", ["a#b", "caf\u00e9"], ids=["hash", "non_ascii"])
 def test_cli_scenario_name_with_uri_characters_does_not_crash(name, tmp_path, fmus_dir):
     path = write_toml(tmp_path / "named.toml", ship_alone_dict(stop_time=0.2, name=name))
