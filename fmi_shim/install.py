@@ -96,6 +96,8 @@ def install_shim(
         own_name = f"{PLATFORM_DIR}/{model_id}.so"
         inner_name = f"{PLATFORM_DIR}/{INNER_NAME}"
         lp_name = f"{PLATFORM_DIR}/libpython.txt"
+        guid_name = f"{PLATFORM_DIR}/guid.txt"
+        guid = ET.fromstring(zin.read("modelDescription.xml")).get("guid", "")
         already = inner_name in names
         if not already and own_name not in names:
             raise ValueError(f"{fmu} has no {own_name}")
@@ -116,11 +118,17 @@ def install_shim(
                         continue
                     if name == lp_name and libpython is not None:
                         continue
+                    if name == guid_name:
+                        continue
                     zout.writestr(info, zin.read(info))
                 shim_info = zipfile.ZipInfo(own_name, (2024, 1, 1, 0, 0, 0))
                 shim_info.external_attr = 0o755 << 16
                 shim_info.compress_type = zipfile.ZIP_DEFLATED
                 zout.writestr(shim_info, shim_bytes)
+                # the GUID this binary belongs to: the shim refuses an instantiation with another
+                guid_info = zipfile.ZipInfo(guid_name, (2024, 1, 1, 0, 0, 0))
+                guid_info.external_attr = 0o644 << 16
+                zout.writestr(guid_info, guid + "\n")
                 if libpython is not None:
                     lp_info = zipfile.ZipInfo(lp_name, (2024, 1, 1, 0, 0, 0))
                     lp_info.external_attr = 0o644 << 16

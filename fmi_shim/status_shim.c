@@ -321,6 +321,29 @@ static void maybe_load_libpython(const char *dir)
         memcpy(&g_inner.field, &sym_, sizeof sym_);                           \
     } while (0)
 
+/* The GUID this binary was built for is in guid.txt beside it (written by
+ * install_shim); no file: no check (an FMU shimmed by an older build). */
+static int guid_matches(const char *guid)
+{
+    char dir[1024], path[1200], expected[256];
+    FILE *f;
+    size_t len;
+    own_dir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%sguid.txt", dir);
+    f = fopen(path, "r");
+    if (f == NULL)
+        return 1;
+    if (fgets(expected, sizeof expected, f) == NULL) {
+        fclose(f);
+        return 1;
+    }
+    fclose(f);
+    len = strlen(expected);
+    while (len > 0 && (expected[len - 1] == '\n' || expected[len - 1] == '\r'))
+        expected[--len] = '\0';
+    return guid != NULL && strcmp(guid, expected) == 0;
+}
+
 static void load_inner(void)
 {
     char dir[1024];
@@ -489,6 +512,13 @@ SHIM_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     ShimInstance *s;
     fmi2Status failure;
 
+    if (!guid_matches(fmuGUID)) {
+        host_log(functions, instanceName, fmi2Error, "logStatusError",
+                 "fmi2Instantiate: the GUID given by the host does not match this FMU's binary "
+                 "(binaries/linux64/guid.txt): the modelDescription and the binary belong to "
+                 "different builds");
+        return NULL;
+    }
     if (!acquire_inner()) {
         host_log(functions, instanceName, fmi2Fatal, NULL, g_load_error);
         return NULL;

@@ -251,9 +251,6 @@ def test_a_changed_guid_fails_instantiation_naming_the_component(c_fmus, tmp_pat
     assert "Traceback" not in err and code == 3 and "'pilot'" in err, (code, err)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: the pythonfmu FMUs (status shim -> pythonfmu) ignore the "
-                   "GUID a host passes, so a modelDescription whose GUID was changed is not detected; "
-                   "a fix belongs in fmi_shim (compare with the GUID written at build time)")
 def test_a_changed_guid_in_a_pythonfmu_fmu_is_detected(good, tmp_path, private_tmp):
     path = with_guid(good, tmp_path / "Liar.fmu")
     with pytest.raises(FmuCallError, match="'ship'"):
