@@ -13,14 +13,14 @@ import pytest
 
 from cosim import scenario, simulation
 from cosim.postprocess import read_csv
+from tests.integration.conftest import step_ecos
 
 ecospy = pytest.importorskip("ecospy")
 STOP, H = 1000.0, 0.1
 SIGNALS = {"ship.heading": 1e-9, "autopilot.rudder_order": 1e-8, "disturbances.disturbance_rudder": 1e-12}
 
 
-def test_our_master_and_ecos_agree_on_course_change(built_fmus, tmp_path):
-    fmus = built_fmus["ShipPlant"].parent
+def test_our_master_and_ecos_agree_on_course_change(fmus, tmp_path):
     sc = scenario.load(Path(__file__).resolve().parents[2] / "scenarios" / "course_change.toml")
     sim = simulation.run(sc.model_copy(update={"stop_time": STOP}), fmus=fmus, out=tmp_path)
     ours = read_csv(sim.result_csv)
@@ -32,18 +32,7 @@ def test_our_master_and_ecos_agree_on_course_change(built_fmus, tmp_path):
         structure.make_real_connection(c.source.replace(".", "::"), c.target.replace(".", "::"))
     structure.add_parameter_set("p", {"autopilot::steering_step": 8.0, "autopilot::mode": "nfad",
                                       "autopilot::heading_setpoint": math.radians(50.0)})
-    ecos = ecospy.EcosSimulation(structure=structure, step_size=H)
-    rows = []
-    try:
-        ecos.init(parameter_set="p")
-        for k in range(round(STOP / H) + 1):
-            rows.append([ecos.get_real(name.replace(".", "::")) for name in SIGNALS])
-            if k < round(STOP / H):
-                ecos.step()
-    finally:
-        ecos.terminate()
-        ecos.free()
-    theirs = np.array(rows)
+    theirs = step_ecos(ecospy.EcosSimulation(structure=structure, step_size=H), list(SIGNALS), STOP, H, "p")
     for i, (name, tolerance) in enumerate(SIGNALS.items()):
         deviation = np.max(np.abs(theirs[:, i] - ours[name]))
         print(f"{name}: largest ecos - cosim deviation {deviation:.3g}")

@@ -13,18 +13,6 @@ REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
 
 
-@pytest.fixture(scope="module")
-def fmus(built_fmus):
-    import build_fmus
-    folder = built_fmus["ShipPlant"].parent
-    if not (folder / "thirdparty" / "LinearNomotoShip.fmu").exists():
-        from tests.thirdparty.build import build_c_fmu
-        for source in ("linear_nomoto_ship", "plain_pid_autopilot"):
-            build_c_fmu(REPO / "tests" / "thirdparty" / source, folder / "thirdparty")
-    assert build_fmus  # the FMUs of the session fixture
-    return folder
-
-
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_every_scenario_is_valid_against_the_fmus(path, fmus):
     scenario = scenario_mod.load(path)

@@ -9,35 +9,16 @@ import pytest
 
 from cosim import cli, scenario as scenario_mod, simulation, ssp
 from cosim.postprocess import read_csv
+from tests.integration.conftest import step_ecos
 
 ecospy = pytest.importorskip("ecospy")
 REPO = Path(__file__).resolve().parents[2]
 STOP = 300.0
 
 
-@pytest.fixture(scope="module")
-def fmus(built_fmus):
-    folder = built_fmus["ShipPlant"].parent
-    if not (folder / "thirdparty" / "LinearNomotoShip.fmu").exists():
-        from tests.thirdparty.build import build_c_fmu
-        for source in ("linear_nomoto_ship", "plain_pid_autopilot"):
-            build_c_fmu(REPO / "tests" / "thirdparty" / source, folder / "thirdparty")
-    return folder
-
-
 def run_ecos(archive, names, stop=STOP, h=0.1):
-    sim = ecospy.EcosSimulation(step_size=h, ssp_path=str(archive))
-    rows = []
-    try:
-        sim.init(parameter_set=ssp.PARAMETER_SET)
-        for k in range(round(stop / h) + 1):
-            rows.append([sim.get_real(n.replace(".", "::")) for n in names])
-            if k < round(stop / h):
-                sim.step()
-    finally:
-        sim.terminate()
-        sim.free()
-    return np.array(rows)
+    return step_ecos(ecospy.EcosSimulation(step_size=h, ssp_path=str(archive)), names, stop, h,
+                     ssp.PARAMETER_SET)
 
 
 def test_course_change_exported_runs_the_same_in_ecos_and_in_our_master(fmus, tmp_path):
