@@ -7,10 +7,14 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib
 import json
 import logging
 import sys
 from pathlib import Path
+
+# modules that add their own subcommand (add_parser(sub, root)); keep their imports light
+_COMMAND_MODULES: tuple[str, ...] = ()
 
 EXIT_OK, EXIT_COMPARE_FAILED, EXIT_BAD_INPUT, EXIT_RUN_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -225,6 +229,9 @@ def parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--rel-tol", type=float, default=0.0)
     cmp_.add_argument("--time-tol", type=float, default=0.0)
     cmp_.set_defaults(func=cmd_compare)
+    # commands defined in their own modules: each has add_parser(sub, root)
+    for module in _COMMAND_MODULES:
+        importlib.import_module(f".{module}", __package__).add_parser(sub, root)
     return p
 
 
