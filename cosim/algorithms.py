@@ -32,14 +32,14 @@ def _step(coupling, system, name: str, tick: int, time_of) -> None:
     which ends exactly at the stop time."""
     m = system.multiples[name]
     size = m * system.scenario.step
-    if tick + m >= system.scenario.ticks:
-        size = time_of(system.scenario.ticks) - time_of(tick)
+    if tick + m >= system.ticks:
+        size = time_of(system.ticks) - time_of(tick)
     coupling.instances[name].do_step(time_of(tick), size)
 
 
 def jacobi_step(coupling, system, tick: int, time_of) -> None:
     stepping = due(system, tick)
-    coupling.transfer(targets=set(stepping))
+    coupling.transfer(targets=stepping)
     for name in stepping:
         _step(coupling, system, name, tick, time_of)
     after_step = system.scenario.output_visibility == "after_step"
@@ -50,7 +50,7 @@ def jacobi_step(coupling, system, tick: int, time_of) -> None:
 
 def gauss_seidel_step(coupling, system, tick: int, time_of) -> None:
     for name in due(system, tick):
-        coupling.transfer(targets={name})
+        coupling.transfer(targets=(name,))
         _step(coupling, system, name, tick, time_of)
         if system.multiples[name] == 1 or system.scenario.output_visibility == "after_step":
             coupling.refresh(name)  # its step ends at the next tick (or OSP semantics): pass it on now

@@ -12,14 +12,18 @@ import logging
 import shutil
 from ctypes import byref
 from pathlib import Path
+from typing import Callable
 
 import fmpy
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
+                       fmi2ValueReference)
 
 from .model_description import FmuInterface
 
+# the C types of the batched accessors (String goes through fmpy's own methods)
+_C_TYPE = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 _LEVEL = {0: logging.INFO, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR, 4: logging.CRITICAL}
 LOG = logging.getLogger("cosim.fmu")
@@ -33,8 +37,12 @@ class FmuCallError(RuntimeError):
 
 
 # fmpy's logger proxy (which formats the FMU's printf-style messages) has ONE
-# process-wide Python target: register one dispatcher, once.
-_CALLBACKS = None
+# process-wide Python target, the one registered last: anything else in the process
+# that registers its own (a test host, a script) redirects every FMU's messages. So a
+# fresh callbacks struct (registering one struct twice chains it to itself) is
+# registered at every instantiation, and kept alive as long as the process.
+_STRUCTS: list = []
+_LOGGER = None
 _LAST_MESSAGE: dict = {}  # instance name -> last error text (for error reports)
 
 
@@ -47,16 +55,17 @@ def _dispatch(env, instance_name, status, category, message):
 
 
 def _callbacks():
-    global _CALLBACKS
-    if _CALLBACKS is None:
-        from fmpy.logging import addLoggerProxy
-        callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(_dispatch)
-        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE()
-        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE()
-        addLoggerProxy(byref(callbacks))
-        _CALLBACKS = callbacks
-    return _CALLBACKS
+    global _LOGGER
+    from fmpy.logging import addLoggerProxy
+    if _LOGGER is None:
+        _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _LOGGER
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE()
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE()
+    addLoggerProxy(byref(callbacks))
+    _STRUCTS.append(callbacks)
+    return callbacks
 
 
 class Instance:
@@ -80,10 +89,7 @@ class Instance:
             detail = _LAST_MESSAGE.get(name, "")
             raise FmuCallError(name, "fmi2Instantiate", 0.0, 3, detail or str(error)) from None
         self.state = "instantiated"
-        self._setters = {"Real": self.slave.setReal, "Integer": self.slave.setInteger,
-                         "Boolean": self.slave.setBoolean, "String": self.slave.setString}
-        self._getters = {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
-                         "Boolean": self.slave.getBoolean, "String": self.slave.getString}
+        self._do_step = self.slave._functions["fmi2DoStep"]  # the raw C function (no per-call wrapping)
 
     # ------------------------------------------------------------------ calls
     def _call(self, call: str, function, *args, getter: bool = False):
@@ -114,21 +120,68 @@ class Instance:
 
     def do_step(self, time: float, step: float):
         self.time = time
-        self._call("fmi2DoStep", lambda: self.slave.doStep(currentCommunicationPoint=time,
-                                                           communicationStepSize=step))
+        if self.state != "stepping":
+            self._usable("fmi2DoStep", getter=False)
+        status = self._do_step(self.slave.component, time, step, fmi2True)
+        if status > 1:
+            self._failed("fmi2DoStep", status)
         self.time = time + step
+
+    def _failed(self, call: str, status: int):
+        """Record what a status above Warning means for later calls, and raise."""
+        self.state = "fatal" if status >= 4 else "error" if status == 3 else "discarded"
+        raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.get(self.name, ""))
+
+    def _usable(self, call: str, getter: bool):
+        if self.state in ("fatal", "closed") or (self.state in ("error", "discarded") and not getter):
+            self._call(call, lambda: None, getter=getter)  # raises the refusal
 
     def set(self, vtype: str, refs: list, values: list):
         if refs:
-            self._call(f"fmi2Set{vtype}", self._setters[vtype], refs, values)
+            self.writer(vtype, refs)(values)
 
     def get(self, vtype: str, refs: list) -> list:
         if not refs:
             return []
-        values = self._call(f"fmi2Get{vtype}", self._getters[vtype], refs, getter=True)
+        return self.reader(vtype, refs)()
+
+    def reader(self, vtype: str, refs: list) -> Callable[[], list]:
+        """A getter for fixed value references, with its C arrays allocated once
+        (fmpy's getReal builds two arrays per call; fmi-pitfalls item 12)."""
         if vtype == "String":
-            return [v.decode() if isinstance(v, bytes) else v for v in values]
-        return list(values)
+            def read_strings():
+                values = self._call("fmi2GetString", self.slave.getString, list(refs), getter=True)
+                return [v.decode() if isinstance(v, bytes) else v for v in values]
+            return read_strings
+        call, n = f"fmi2Get{vtype}", len(refs)
+        function, component = self.slave._functions[call], self.slave.component
+        vr, out = (fmi2ValueReference * n)(*refs), (_C_TYPE[vtype] * n)()
+
+        def read():
+            if self.state != "stepping":
+                self._usable(call, getter=True)
+            status = function(component, vr, n, out)
+            if status > 1:
+                self._failed(call, status)
+            return out[:]
+        return read
+
+    def writer(self, vtype: str, refs: list) -> Callable[[list], None]:
+        """A setter for fixed value references, with its C arrays allocated once."""
+        if vtype == "String":
+            return lambda values: self._call("fmi2SetString", self.slave.setString, list(refs), list(values))
+        call, n = f"fmi2Set{vtype}", len(refs)
+        function, component = self.slave._functions[call], self.slave.component
+        vr, buffer = (fmi2ValueReference * n)(*refs), (_C_TYPE[vtype] * n)()
+
+        def write(values):
+            if self.state != "stepping":
+                self._usable(call, getter=False)
+            buffer[:] = values
+            status = function(component, vr, n, buffer)
+            if status > 1:
+                self._failed(call, status)
+        return write
 
     def close(self):
         """Terminate and free as far as FMI allows; after fmi2Fatal nothing is called."""

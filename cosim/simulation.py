@@ -43,31 +43,36 @@ class Coupling:
         self.links = links
         self.observed = observed  # component -> {type: [value references]} read at refresh
         self.visible = {name: {} for name in instances}  # component -> {(type, vr): value}
+        # prepared once: each component's batched reads, and each target's batched writes
+        self._reads = {name: [(instance.reader(vtype, refs), [(vtype, r) for r in refs])
+                              for vtype, refs in observed.get(name, {}).items() if refs]
+                       for name, instance in instances.items()}
+        self._writes: dict = {name: [] for name in instances}
+        grouped: dict = {}
+        for link in links:
+            target = link.target
+            sources, refs = grouped.setdefault((target.component, target.variable.type), ([], []))
+            sources.append((self.visible[link.source.component],
+                            (link.source.variable.type, link.source.variable.value_reference),
+                            None if link.convert.identity else link.convert))
+            refs.append(target.variable.value_reference)
+        for (component, vtype), (sources, refs) in grouped.items():
+            self._writes[component].append((instances[component].writer(vtype, refs), sources))
 
     def refresh(self, component: str) -> None:
-        instance, seen = self.instances[component], self.visible[component]
-        for vtype, refs in self.observed.get(component, {}).items():
-            for ref, value in zip(refs, instance.get(vtype, refs)):
-                seen[vtype, ref] = value
+        seen = self.visible[component]
+        for read, keys in self._reads[component]:
+            seen.update(zip(keys, read()))
 
     def refresh_all(self) -> None:
         for component in self.instances:
             self.refresh(component)
 
-    def transfer(self, targets: set) -> None:
-        writes: dict = {}
-        for link in self.links:
-            if link.target.component not in targets:
-                continue
-            value = self.visible[link.source.component][link.source.variable.type,
-                                                         link.source.variable.value_reference]
-            if not link.convert.identity:
-                value = link.convert(value)
-            refs, vals = writes.setdefault((link.target.component, link.target.variable.type), ([], []))
-            refs.append(link.target.variable.value_reference)
-            vals.append(value)
-        for (component, vtype), (refs, vals) in writes.items():
-            self.instances[component].set(vtype, refs, vals)
+    def transfer(self, targets) -> None:
+        for component in targets:
+            for write, sources in self._writes[component]:
+                write([seen[key] if convert is None else convert(seen[key])
+                       for seen, key, convert in sources])
 
     def apply(self, settings: list) -> None:
         grouped: dict = {}
@@ -129,7 +134,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ time
     def time_of(self, tick: int) -> float:
-        if tick == self.scenario.ticks:
+        if tick == self.system.ticks:
             return self.scenario.stop_time  # the last step ends exactly at the stop time
         return self.scenario.start_time + tick * self.scenario.step
 
@@ -139,7 +144,7 @@ class Simulation:
 
     @property
     def finished(self) -> bool:
-        return self.tick >= self.scenario.ticks
+        return self.tick >= self.system.ticks
 
     # ------------------------------------------------------------------ lifecycle
     def initialize(self) -> None:
@@ -162,7 +167,7 @@ class Simulation:
             self.coupling.apply(settings)
             self.coupling.refresh_all()  # initialization-mode values, for those not yet initialized
             for name in self.system.order:
-                self.coupling.transfer(targets={name})
+                self.coupling.transfer(targets=(name,))
                 self.instances[name].exit_initialization()
                 self.coupling.refresh(name)
             columns = [column for column, _ in self.system.columns]

@@ -66,6 +66,10 @@ class System:
     multiples: dict = field(default_factory=dict)  # component -> its step in base steps
     triggers: list = field(default_factory=list)  # conditional events, in sequence
     columns: list = field(default_factory=list)  # (column name, Conversion) per logged endpoint
+    ticks: int = 0  # base steps from start to stop time (scenario.ticks, computed once)
+
+    def __post_init__(self):
+        self.ticks = self.scenario.ticks
 
 
 def _value(component: str, var: Variable, raw, interface: FmuInterface, where: str):

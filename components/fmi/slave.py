@@ -40,6 +40,7 @@ _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input
 _VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
                 "continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete}
 _DEFAULTS = {"real": math.nan, "integer": 0, "string": "", "boolean": False}
+_CAST = {"real": float, "integer": int, "string": str, "boolean": bool}
 
 
 def escape_percent(text: str) -> str:
@@ -84,6 +85,11 @@ class _SlaveMethods:
         self._inputs_changed = False
         for spec in self.specs:
             self.register_variable(self._variable(spec))
+        # value reference -> spec, per FMI type: the get/set paths below look names up
+        # here directly instead of through pythonfmu's per-variable getter/setter lambdas
+        self._by_vr = {kind: {var.value_reference: self._spec_by_name[var.name]
+                              for var in self.vars.values() if isinstance(var, _TYPES[kind])}
+                       for kind in _TYPES}
 
     # ------------------------------------------------------------------ variables
     def _variable(self, spec):
@@ -192,49 +198,67 @@ class _SlaveMethods:
     def terminate(self):
         self._phase = "terminated"
 
-    # pythonfmu raises on a wrong value reference or type; that must not become fatal
-    def _get(self, kind, getter, vrs):
-        result = self._guarded(f"get{kind}", lambda: getter(vrs))
-        return result if result is not None else [_DEFAULTS[kind.lower()]] * len(vrs)
+    # One Python call per FMI call; a wrong value reference or type is logged as an error
+    # (pythonfmu's own methods raise, and an exception here would become fmi2Fatal).
+    def _get(self, kind, vrs):
+        specs, model, cast = self._by_vr[kind], self.model, _CAST[kind]
+        try:
+            return [cast(getattr(model, specs[vr].name)) for vr in vrs]
+        except KeyError:
+            bad = [vr for vr in vrs if vr not in specs]
+            self.log_error(f"{self.instance_name}: get{kind.capitalize()}: value references {bad} "
+                           f"are not {kind} variables")
+        except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            self.log_error(f"{self.instance_name}: get{kind.capitalize()} failed:\n{traceback.format_exc()}")
+        return [_DEFAULTS[kind]] * len(vrs)
 
     def get_real(self, vrs):
-        return self._get("Real", lambda v: Fmi2Slave.get_real(self, v), vrs)
+        return self._get("real", vrs)
 
     def get_integer(self, vrs):
-        return self._get("Integer", lambda v: Fmi2Slave.get_integer(self, v), vrs)
+        return self._get("integer", vrs)
 
     def get_boolean(self, vrs):
-        return self._get("Boolean", lambda v: Fmi2Slave.get_boolean(self, v), vrs)
+        return self._get("boolean", vrs)
 
     def get_string(self, vrs):
-        return self._get("String", lambda v: Fmi2Slave.get_string(self, v), vrs)
+        return self._get("string", vrs)
 
-    def _put(self, kind, setter, vrs, values):
+    def _put(self, kind, vrs, values):
+        specs = self._by_vr[kind]
         for vr, value in zip(vrs, values):
-            var = self.vars.get(vr)
-            if var is None:
-                self.log_error(f"{self.instance_name}: set{kind}: unknown value reference {vr}")
+            spec = specs.get(vr)
+            if spec is None:
+                var = self.vars.get(vr)
+                what = f"unknown value reference {vr}" if var is None else f"{var.name} is not a {kind} variable"
+                self.log_error(f"{self.instance_name}: set{kind.capitalize()}: {what}")
                 continue
-            if var.setter is None:
-                self.log_error(f"{self.instance_name}: set{kind}: {var.name} is an output or a "
-                               f"calculated parameter and cannot be set")
+            if spec.kind not in ("parameter", "input"):
+                self.log_error(f"{self.instance_name}: set{kind.capitalize()}: {spec.name} is an output "
+                               f"or a calculated parameter and cannot be set")
                 continue
-            self._guarded(f"set{kind} {var.name}", lambda vr=vr, value=value: setter([vr], [value]))
+            try:
+                self._set(spec, value)
+            except ParameterError as error:
+                self.log_error(f"{self.instance_name}: set{kind.capitalize()} {spec.name}: {error}")
+            except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+                self.log_error(f"{self.instance_name}: set{kind.capitalize()} {spec.name} failed:\n"
+                               f"{traceback.format_exc()}")
         if self._inputs_changed and self._phase == "stepping" and hasattr(self.model, "refresh_outputs"):
-            self._guarded("refresh outputs after set" + kind, self.model.refresh_outputs)  # once per call
+            self._guarded("refresh outputs after set" + kind.capitalize(), self.model.refresh_outputs)
         self._inputs_changed = False
 
     def set_real(self, vrs, values):
-        self._put("Real", lambda v, x: Fmi2Slave.set_real(self, v, x), vrs, values)
+        self._put("real", vrs, values)
 
     def set_integer(self, vrs, values):
-        self._put("Integer", lambda v, x: Fmi2Slave.set_integer(self, v, x), vrs, values)
+        self._put("integer", vrs, values)
 
     def set_boolean(self, vrs, values):
-        self._put("Boolean", lambda v, x: Fmi2Slave.set_boolean(self, v, x), vrs, values)
+        self._put("boolean", vrs, values)
 
     def set_string(self, vrs, values):
-        self._put("String", lambda v, x: Fmi2Slave.set_string(self, v, x), vrs, values)
+        self._put("string", vrs, values)
 
     # ------------------------------------------------------------------ FMU state
     def _get_fmu_state(self):

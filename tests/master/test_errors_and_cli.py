@@ -21,17 +21,33 @@ CALLS = ["setupExperiment", "enterInitializationMode", "exitInitializationMode",
          "terminate", "freeInstance"]
 
 
+class _Spy:
+    """A C function of an FMU, called through and logged (the master calls the C
+    functions directly with preallocated arrays, not only through fmpy's methods)."""
+
+    def __init__(self, function, name: str, instance: str, log: list):
+        self.function, self.name, self.instance, self.log = function, name, instance, log
+        self.argnames = getattr(function, "argnames", None)
+        self.argtypes, self.restype = function.argtypes, function.restype
+
+    def __call__(self, *args):
+        self.log.append((self.instance, self.name))
+        return self.function(*args)
+
+
 @pytest.fixture
 def fmi_calls(monkeypatch):
-    """Every FMI call made through fmpy's FMU2Slave: [(instance name, method)]."""
+    """Every call of the FMI functions in CALLS that reaches an FMU: [(instance name, method)]."""
     log = []
-    for name in CALLS:
-        original = getattr(FMU2Slave, name)
+    original = FMU2Slave._loadFunctions
 
-        def spy(self, *args, _original=original, _name=name, **kwargs):
-            log.append((self.instanceName, _name))
-            return _original(self, *args, **kwargs)
-        monkeypatch.setattr(FMU2Slave, name, spy)
+    def load_and_spy(self):
+        original(self)
+        for c_name, function in list(self._functions.items()):
+            name = c_name[4].lower() + c_name[5:]  # fmi2SetReal -> setReal
+            if name in CALLS:
+                self._functions[c_name] = _Spy(function, name, self.instanceName, log)
+    monkeypatch.setattr(FMU2Slave, "_loadFunctions", load_and_spy)
     return log
 
 

@@ -1,0 +1,465 @@
+"""Container FMUs: a scenario's closed loop exported as ONE FMI 2.0 co-simulation FMU
+(``fmpy.container_fmu``), so that any FMI importer can run the whole loop as a block.
+
+    from cosim import container, scenario
+    sc = scenario.load("scenarios/course_change.toml")
+    fmu, skipped = container.export(sc, "fmus", "course_change_container.fmu")
+    signals = container.run_in_fmpy(fmu, stop_time=300.0)   # {"time": ..., "ship.heading": ...}
+
+What goes in: every component's FMU (extracted under ``resources/<FMU file stem>/``),
+the connections, the scenario's parameters, the steering step and the t0 events (as
+start values of container variables that the container's runtime sets right after
+instantiation), the exposed inputs (default: every component input that no connection
+feeds, e.g. ``autopilot.heading_setpoint``) and outputs (default: the scenario's logged
+variables). Container variables are named ``component.variable`` (the master's column
+names) unless a mapping ``{name: "component.variable"}`` is given.
+
+What the runtime of fmpy 0.3.32 does (its Rust ``container_fmu`` binary, read and
+measured): one fixed internal step for every component (``fixedInternalStepSize`` =
+the scenario's base step); a host step must be a whole number of them. Each internal
+step: all components step from t (in component order, or in parallel threads with
+``parallel_do_step``), then every connection is copied (get from the source, set on the
+target): Jacobi, each connection delayed by one internal step, as this master's default.
+Initialization: the connections are copied once while all components are still in
+initialization mode, then all leave it; outputs that an FMU computes only when it
+leaves initialization mode (ours: the autopilot's first order) reach their targets one
+internal step later than in this master (see docs/container-and-cross-check.md).
+
+What it cannot express, refused here with the connection or component named: unit
+conversions on connections (values are copied unchanged), multi-rate (one step for all),
+Gauss-Seidel, a start time other than 0 (its clock starts at 0 whatever
+fmi2SetupExperiment says). Events after t0, conditional events, logging and metrics are
+not exported (listed, as the SSP export does; a later event on an exposed input can be
+replayed by the host as an input signal).
+
+Quirks worked around: ``create_container_fmu`` writes FMI 2 connection types as
+"Real"/"Integer", which the runtime refuses ("unknown variant"): rewritten as
+"Float64"/"Int32"; it deletes the folder it is given and zips it while writing the
+archive into it: a fresh temporary folder is used.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys as _sys
+import tempfile
+import uuid
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Optional, Sequence, Union
+
+from . import system as system_mod
+from .scenario import Scenario, ScenarioError
+
+CONTAINER_JSON = "resources/container.json"
+_RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32"}  # FMI 2 names -> the runtime's names
+Exposure = Union[None, Sequence[str], Mapping[str, str]]
+
+
+class ContainerError(ScenarioError):
+    """A scenario that a container FMU cannot express; the message names what."""
+
+
+@dataclass
+class Exposed:
+    """One container variable: its name, the component variable(s) behind it, and its start."""
+    name: str
+    causality: str  # parameter | input | output
+    component: str
+    variable: object  # cosim.model_description.Variable
+    start: object = None
+    also: list = field(default_factory=list)  # further (component, Variable) fed by an input
+
+
+def _exposure(spec: Exposure, default: list[str]) -> dict[str, str]:
+    if spec is None:
+        return {d: d for d in default}
+    if isinstance(spec, Mapping):
+        return dict(spec)
+    return {d: d for d in spec}
+
+
+def _start_text(vtype: str, value) -> Optional[str]:
+    if value is None:
+        return None
+    if vtype == "Boolean":
+        if isinstance(value, str):
+            return "true" if value.lower() in ("true", "1") else "false"
+        return "true" if value else "false"
+    if vtype == "Real":
+        return repr(float(value))
+    if vtype in ("Integer", "Enumeration"):
+        return str(int(value))
+    return str(value)
+
+
+def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None):
+    """Check that ``scenario`` fits a container; return (system, [Exposed], skipped)."""
+    sys = system_mod.build(scenario, fmus_folder)
+    source = str(scenario.source or scenario.name)
+    problems, skipped = [], []
+    for i, (c, link) in enumerate(zip(scenario.connections, sys.links)):
+        if not link.convert.identity:
+            problems.append(
+                f"{source}: connections[{i}] ({c.source} -> {c.target}): converts "
+                f"{link.source.variable.unit or c.assume_unit} to {link.target.variable.unit or c.assume_unit} "
+                f"(factor {link.convert.factor:g}, offset {link.convert.offset:g}); a container FMU copies "
+                f"values unchanged: give both ends the same unit, or run it with this master or as SSP")
+    for name, m in sys.multiples.items():
+        if m != 1:
+            problems.append(f"{source}: components.{name}.step {m * scenario.step:g} s differs from the base "
+                            f"step {scenario.step:g} s; a container FMU steps every component with one fixed "
+                            f"step (no multi-rate)")
+    if scenario.algorithm != "jacobi":
+        problems.append(f"{source}: algorithm {scenario.algorithm!r}: a container FMU couples its components "
+                        f"Jacobi-like only (all step, then all connections are copied)")
+    if scenario.start_time != 0.0:
+        problems.append(f"{source}: start_time {scenario.start_time:g}: the container runtime's clock starts at 0 "
+                        f"(fmi2SetupExperiment's startTime is ignored by it)")
+    if any(tick > 0 for tick, _ in sys.events):
+        skipped.append("events after t0 (a container FMU has no time events; replay those on exposed inputs "
+                       "as the host's input signals)")
+    if sys.triggers:
+        skipped.append("conditional events")
+    if scenario.variants:
+        skipped.append("variants (export one case with Scenario.with_variant / --variant)")
+    if scenario.metrics:
+        skipped.append("metrics (evaluate them on the importer's results)")
+
+    fed = {(l.target.component, l.target.variable.name) for l in sys.links}
+    settings = {}
+    for s in list(sys.parameters) + ([sys.steering] if sys.steering else []) + \
+            [x for tick, group in sys.events if tick == 0 for x in group]:
+        settings[s.target.component, s.target.variable.name] = s
+    free_inputs = [f"{name}.{v.name}" for name in sys.order for v in sys.interfaces[name].variables.values()
+                   if v.causality == "input" and (name, v.name) not in fed]
+    logged = [f"{e.component}.{e.variable.name}" for e in sys.logged]
+    exposed: list[Exposed] = []
+    names: dict[str, str] = {}
+
+    def endpoint(dotted: str, what: str):
+        component, _, variable = dotted.partition(".")
+        if component not in sys.interfaces:
+            problems.append(f"{source}: {what} {dotted!r}: no component {component!r} "
+                            f"(components: {', '.join(sys.order)})")
+            return None
+        try:
+            return component, sys.interfaces[component].variable(variable, component)
+        except KeyError as error:
+            problems.append(f"{source}: {what} {dotted!r}: {error.args[0]}")
+            return None
+
+    def claim(name: str, what: str) -> bool:
+        if name in names or name == "time":
+            problems.append(f"{source}: container variable {name!r} ({what}) is already "
+                            f"{'the independent variable' if name == 'time' else names[name]}")
+            return False
+        names[name] = what
+        return True
+
+    input_map = _exposure(inputs, free_inputs)
+    inputs_seen = set()
+    for name, dotted in input_map.items():
+        e = endpoint(dotted, "exposed input")
+        if e is None:
+            continue
+        component, var = e
+        if var.causality != "input":
+            problems.append(f"{source}: exposed input {name!r}: {dotted} has causality {var.causality}; "
+                            f"only inputs can be container inputs")
+            continue
+        if (component, var.name) in fed:
+            problems.append(f"{source}: exposed input {name!r}: {dotted} is fed by a connection; the container "
+                            f"would overwrite the host's value at every internal step")
+            continue
+        if not claim(name, f"input {dotted}"):
+            continue
+        s = settings.pop((component, var.name), None)
+        exposed.append(Exposed(name, "input", component, var, s.value if s is not None else var.start))
+        inputs_seen.add((component, var.name))
+    for (component, variable), s in list(settings.items()):
+        var = s.target.variable
+        dotted = f"{component}.{variable}"
+        if var.causality == "input":  # set by the scenario but not exposed: it still needs a container variable
+            if claim(dotted, f"input {dotted} (set by the scenario)"):
+                exposed.append(Exposed(dotted, "input", component, var, s.value))
+        elif claim(dotted, f"parameter {dotted}"):
+            exposed.append(Exposed(dotted, "parameter", component, var, s.value))
+    for name, dotted in _exposure(outputs, logged).items():
+        e = endpoint(dotted, "exposed output")
+        if e is None:
+            continue
+        component, var = e
+        if var.causality not in ("output", "calculatedParameter"):
+            problems.append(f"{source}: exposed output {name!r}: {dotted} has causality {var.causality}; "
+                            f"only outputs (and calculated parameters) can be container outputs")
+            continue
+        if claim(name, f"output {dotted}"):
+            exposed.append(Exposed(name, "output", component, var))
+    if problems:
+        raise ContainerError("\n".join(problems))
+    return sys, exposed, skipped
+
+
+def export(scenario: Scenario, fmus_folder, out, inputs: Exposure = None, outputs: Exposure = None,
+           parallel_do_step: bool = False) -> tuple[Path, list[str]]:
+    """Write the container FMU ``out``; return it and the list of what was not exported.
+
+    ``inputs``/``outputs``: the container's interface, a list of 'component.variable'
+    (the container variable has that name) or a mapping name -> 'component.variable'.
+    ``parallel_do_step``: step the components in parallel threads (off: pythonfmu FMUs
+    share one interpreter)."""
+    import fmpy
+    from fmpy.container_fmu.cli import create_container_fmu
+    from fmpy.container_fmu.config import Component, Configuration, Connection
+    from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription, ModelVariable,
+                                        Unknown)
+
+    sys, exposed, skipped = plan(scenario, fmus_folder, inputs, outputs)
+    descriptions, components = {}, {}
+    for name in sys.order:
+        path = sys.interfaces[name].path
+        descriptions[name] = md = fmpy.read_model_description(str(path))
+        components[name] = Component(name=name, filename=path, modelDescription=md)
+
+    def fmpy_var(component: str, var) -> ModelVariable:
+        return next(v for v in descriptions[component].modelVariables if v.name == var.name)
+
+    units, used_units = {}, set()
+    for name in sys.order:
+        for unit in descriptions[name].unitDefinitions:
+            units.setdefault(unit.name, unit)
+    time_var = ModelVariable(name="time", type="Real", causality="independent", variability="continuous",
+                             description="simulation time")
+    variables, mappings = [time_var], {}
+    for x in exposed:
+        v = fmpy_var(x.component, x.variable)
+        mv = ModelVariable(name=x.name, type=v.type, causality=x.causality,
+                           description=f"{x.component}.{x.variable.name}: {x.variable.description}"[:500])
+        if x.causality == "parameter":
+            mv.variability = v.variability if v.variability in ("fixed", "tunable") else "fixed"
+            mv.initial = "exact"
+            mv.start = _start_text(v.type, x.start)
+        elif x.causality == "input":
+            mv.variability = v.variability if v.variability in ("continuous", "discrete") else "continuous"
+            mv.start = _start_text(v.type, x.start if x.start is not None else v.start)
+        else:
+            mv.variability = v.variability
+            mv.initial = "calculated"
+        if v.type == "Real" and x.variable.unit:
+            mv.unit = x.variable.unit
+            used_units.add(x.variable.unit)
+        variables.append(mv)
+        mappings[mv] = [(components[x.component], v)]
+    connections = [Connection(components[l.source.component], [fmpy_var(l.source.component, l.source.variable)],
+                              components[l.target.component], [fmpy_var(l.target.component, l.target.variable)])
+                   for l in sys.links]
+    # ModelStructure: a container output depends directly on the container inputs that feed, in
+    # the same component, an input its own output depends on (the container adds no feedthrough)
+    by_var = {id(mv): x for mv, x in zip(variables[1:], exposed)}
+    inputs_of = {}
+    for mv in variables[1:]:
+        x = by_var[id(mv)]
+        if x.causality == "input":
+            inputs_of.setdefault(x.component, {})[x.variable.name] = mv
+    outputs_ms, initial_ms = [], []
+    for mv in variables[1:]:
+        x = by_var[id(mv)]
+        if x.causality != "output":
+            continue
+        own = next((u for u in descriptions[x.component].outputs if u.variable.name == x.variable.name), None)
+        if own is None or own.dependencies is None:
+            deps = list(inputs_of.get(x.component, {}).values())
+        else:
+            deps = [inputs_of[x.component][d.name] for d in own.dependencies
+                    if d.name in inputs_of.get(x.component, {})]
+        outputs_ms.append(Unknown(variable=mv, dependencies=deps))
+        initial_ms.append(Unknown(variable=mv, dependencies=deps))
+    token = str(uuid.uuid5(uuid.NAMESPACE_URL, json.dumps({
+        "scenario": scenario.name, "guids": [sys.interfaces[n].guid for n in sys.order],
+        "variables": [(mv.name, mv.causality, mv.start) for mv in variables],
+        "links": [(l.source.label, l.target.label) for l in sys.links]})))
+    md = ModelDescription(
+        fmiVersion="2.0", modelName=scenario.name, instantiationToken=token,
+        description=(scenario.description or scenario.name)[:500],
+        generationTool=f"nfad cosim.container (fmpy {fmpy.__version__} container_fmu)",
+        unitDefinitions=[units[u] for u in sorted(used_units) if u in units],
+        defaultExperiment=DefaultExperiment(startTime=repr(scenario.start_time),
+                                            stopTime=repr(scenario.stop_time), stepSize=repr(scenario.step)),
+        coSimulation=CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=scenario.step),
+        modelVariables=variables, outputs=outputs_ms, initialUnknowns=initial_ms)
+    config = Configuration(parallelDoStep=parallel_do_step, modelDescription=md,
+                           components=[components[n] for n in sys.order], connections=connections,
+                           variableMappings=mappings)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix="cosim_container_"))
+    try:
+        raw = work / "raw.fmu"
+        unzipdir = work / "unzipped"
+        unzipdir.mkdir()
+        create_container_fmu(config, unzipdir, raw)  # deletes and re-creates unzipdir
+        _repack(raw, out)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return out, skipped
+
+
+def _repack(raw: Path, out: Path) -> None:
+    """Copy the archive, with the runtime's type names in container.json."""
+    with zipfile.ZipFile(raw) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            if item.is_dir() or item.filename == "Container.zip":  # make_archive zipped its own output
+                continue
+            data = src.read(item.filename)
+            if item.filename == CONTAINER_JSON:
+                config = json.loads(data)
+                for c in config["connections"]:
+                    c["variableType"] = _RUNTIME_TYPES.get(c["variableType"], c["variableType"])
+                for v in config["variables"]:
+                    v["variableType"] = _RUNTIME_TYPES.get(v["variableType"], v["variableType"])
+                data = json.dumps(config, indent=4).encode()
+            dst.writestr(item.filename, data)
+
+
+def read_configuration(container_fmu) -> dict:
+    with zipfile.ZipFile(container_fmu) as z:
+        return json.loads(z.read(CONTAINER_JSON))
+
+
+# ---------------------------------------------------------------------- running a container
+def _signals(container_fmu, names):
+    import fmpy
+    md = fmpy.read_model_description(str(container_fmu))
+    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
+    if names is None:
+        return md, [v.name for v in outputs]
+    known = {v.name for v in md.modelVariables}
+    missing = [n for n in names if n not in known]
+    if missing:
+        raise KeyError(f"{container_fmu}: no container variable {', '.join(map(repr, missing))} "
+                       f"(outputs: {', '.join(v.name for v in outputs)})")
+    return md, list(names)
+
+
+def _experiment(md, stop_time, step):
+    e = md.defaultExperiment
+    stop = float(stop_time if stop_time is not None else e.stopTime)
+    h = float(step if step is not None else e.stepSize)
+    ticks = round(stop / h)
+    if abs(ticks * h - stop) > 1e-9 * max(1.0, stop):
+        raise ValueError(f"stop time {stop} is not a whole number of steps of {h}")
+    return stop, h, ticks
+
+
+def run_in_fmpy(container_fmu, stop_time: Optional[float] = None, step: Optional[float] = None,
+                outputs: Optional[Sequence[str]] = None, start_values: Optional[dict] = None) -> dict:
+    """Run a container FMU with ``fmpy.simulate_fmu``; {"time": array, name: array, ...} at
+    t0 and after every communication step (``step``, default the container's DefaultExperiment
+    step, passed as fmpy's output_interval, which is its communication step)."""
+    import fmpy
+    import numpy as np
+    md, names = _signals(container_fmu, outputs)
+    stop, h, _ = _experiment(md, stop_time, step)
+    result = fmpy.simulate_fmu(str(container_fmu), start_time=0.0, stop_time=stop, output_interval=h,
+                               step_size=h, output=names, start_values=start_values or {}, validate=False)
+    return {"time": np.asarray(result["time"], dtype=float),
+            **{n: np.asarray(result[n], dtype=float) for n in names}}
+
+
+def run_in_ecos(container_fmu, stop_time: Optional[float] = None, step: Optional[float] = None,
+                outputs: Optional[Sequence[str]] = None, start_values: Optional[dict] = None) -> dict:
+    """Run a container FMU as the only model of an ecos simulation (ecospy); the same
+    signals as run_in_fmpy, at t0 and after every step (t = k h from integer ticks)."""
+    import ecospy
+    import numpy as np
+    md, names = _signals(container_fmu, outputs)
+    stop, h, ticks = _experiment(md, stop_time, step)
+    structure = ecospy.EcosSimulationStructure()
+    structure.add_model("container", str(container_fmu), h)
+    parameter_set = None
+    if start_values:
+        structure.add_parameter_set("start", {f"container::{k}": v for k, v in start_values.items()})
+        parameter_set = "start"
+    sim = ecospy.EcosSimulation(structure=structure, step_size=h)
+    types = {v.name: v.type for v in md.modelVariables}
+    getters = [(getattr(sim, {"Integer": "get_integer", "Boolean": "get_bool"}.get(types[n], "get_real")),
+                f"container::{n}") for n in names]
+    rows = []
+    try:
+        sim.init(parameter_set=parameter_set) if parameter_set else sim.init()
+        for k in range(ticks + 1):
+            rows.append([get(identifier) for get, identifier in getters])
+            if k < ticks:
+                sim.step()
+    finally:
+        sim.terminate()
+        sim.free()
+    data = np.array(rows, dtype=float)
+    return {"time": np.array([k * h for k in range(ticks)] + [stop]),
+            **{n: data[:, i] for i, n in enumerate(names)}}
+
+
+ENGINES = {"fmpy": run_in_fmpy, "ecos": run_in_ecos}
+
+
+def run(container_fmu, engine: str = "fmpy", **options) -> dict:
+    """run_in_fmpy or run_in_ecos by name (for reports that treat the container as an engine)."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
+    return ENGINES[engine](container_fmu, **options)
+
+
+# ---------------------------------------------------------------------- CLI
+def _exposure_arg(items: Optional[list]) -> Exposure:
+    if not items:
+        return None
+    mapping = {}
+    for item in items:
+        name, sep, dotted = item.partition("=")
+        mapping[name if sep else item] = dotted if sep else item
+    return mapping
+
+
+def cmd_export_container(args) -> int:
+    from .cli import EXIT_BAD_INPUT, EXIT_OK, _scenario_path
+    from .scenario import load
+    try:
+        scenario = load(_scenario_path(args.scenario, args.scenarios))
+        if args.variant is not None:
+            labels = [v.label for v in scenario.variants]
+            if args.variant not in labels:
+                print(f"error: no variant {args.variant!r} (variants: {labels})", file=_sys.stderr)
+                return EXIT_BAD_INPUT
+            scenario = scenario.with_variant(scenario.variants[labels.index(args.variant)])
+        fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
+        out = args.out or Path(f"{scenario.name}_container.fmu")
+        fmu, skipped = export(scenario, fmus, out, inputs=_exposure_arg(args.input),
+                              outputs=_exposure_arg(args.output), parallel_do_step=args.parallel)
+    except ScenarioError as error:
+        print(f"error: {error}", file=_sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"wrote {fmu}")
+    for item in skipped:
+        print(f"  not exported: {item}")
+    return EXIT_OK
+
+
+def add_parser(sub, root: Path) -> None:
+    p = sub.add_parser("export-container", help="write a scenario's closed loop as one FMI 2.0 co-simulation "
+                                                "container FMU (fmpy.container_fmu)")
+    p.add_argument("scenario", help="a scenario file, or the name of one in --scenarios")
+    p.add_argument("--variant", default=None, help="export this variant of a study")
+    p.add_argument("--out", type=Path, default=None, help="the .fmu file (default <scenario>_container.fmu)")
+    p.add_argument("--fmus", type=Path, default=None, help="folder that {fmus} refers to")
+    p.add_argument("--scenarios", type=Path, default=root / "scenarios")
+    p.add_argument("--input", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
+                   help="expose this input (repeat; default: every input no connection feeds)")
+    p.add_argument("--output", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
+                   help="expose this output (repeat; default: the scenario's logged variables)")
+    p.add_argument("--parallel", action="store_true", help="step the components in parallel threads "
+                                                           "(parallelDoStep; not for pythonfmu FMUs)")
+    p.set_defaults(func=cmd_export_container)

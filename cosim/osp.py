@@ -1,0 +1,635 @@
+"""OSP configurations (OSP-IS, the Open Simulation Platform Interface Specification):
+export a scenario as a folder that libcosim (cosim-cli, libcosimpy) runs, and import
+one (so that this master runs OspSystemStructure.xml files, at least those it writes).
+
+An exported folder holds:
+
+- ``OspSystemStructure.xml`` (namespace http://opensimulationplatform.com/MSMI/OSPSystemStructure,
+  version 0.1): StartTime, EndTime, BaseStepSize, Algorithm ``fixedStep``; one
+  Simulator per component (name, source, stepSize; InitialValues = the parameters, the
+  steering step and the t0 events); Connections: VariableGroupConnection where typed
+  groups of both ends match one to one, VariableConnection otherwise, and a
+  ``Functions/LinearTransformation`` with two SignalConnections where units are
+  converted. Elements are written in the order of the OSP-IS 0.1 schema (osp-validator's
+  ``OspSystemStructure.xsd``: its Connections is a sequence). ``EndTime`` is not in that
+  schema; libcosim's own schema (0.1.1, embedded in libcosim, same version attribute
+  "0.1") has it: without it the stop time would be lost.
+- each FMU, with ``<modelName>_OspModelDescription.xml`` beside it (OSP-IS model
+  description, namespace https://open-simulation-platform.com/OspModelDescription/1.0.1,
+  version 1.0, where libcosim looks for it): UnitDefinitions (fmi2Unit) and
+  VariableGroups of the OSP-IS types that fit the units (AngularDisplacement,
+  AngularVelocity, LinearVelocity, Force, ...), variables that share a stem
+  (``current_velocity_north``/``_east``) in one group with axes; Generic groups for
+  untyped variables that share a stem.
+- ``LogConfig.xml`` (libcosim's file-observer configuration, namespace
+  http://opensimulationplatform.com/LogConfig): the logged variables and decimation.
+
+Later events, conditional events, variants, metrics, renamed or unit-converted log
+columns and Gauss-Seidel have no OSP form: they are listed as not exported.
+"""
+from __future__ import annotations
+
+import re
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+from urllib.parse import unquote, urlparse
+from xml.etree import ElementTree as ET
+
+from . import model_description, system as system_mod, units
+from .scenario import Scenario, ScenarioError, from_dict
+from .ssp import _value_text  # one spelling of typed values for SSP and OSP (xs:double, xs:boolean)
+
+SYSTEM_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+MODEL_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.1"
+LOG_NS = "http://opensimulationplatform.com/LogConfig"
+STRUCTURE_FILE = "OspSystemStructure.xml"
+LOG_FILE = "LogConfig.xml"
+
+# OSP-IS typed variable groups (OspModelDescription 1.0.1), in the schema's order (the
+# VariableGroups element is an xs:sequence, so the order matters), and the base-unit
+# exponents (kg, m, s, A, K, mol, cd, rad) that each stands for. Torque and energy share
+# kg m2 s-2: Torque is taken for N.m-like unit names only.
+GROUP_ORDER = ("Generic", "Force", "Torque", "Voltage", "Pressure", "LinearVelocity", "AngularVelocity",
+               "Current", "VolumeFlowRate", "LinearDisplacement", "AngularDisplacement", "Charge", "Volume",
+               "LinearAcceleration", "AngularAcceleration")
+QUANTITIES = {
+    (1, 1, -2, 0, 0, 0, 0, 0): "Force", (1, 2, -2, 0, 0, 0, 0, 0): "Torque",
+    (1, 2, -3, -1, 0, 0, 0, 0): "Voltage", (1, -1, -2, 0, 0, 0, 0, 0): "Pressure",
+    (0, 1, -1, 0, 0, 0, 0, 0): "LinearVelocity", (0, 0, -1, 0, 0, 0, 0, 1): "AngularVelocity",
+    (0, 0, 0, 1, 0, 0, 0, 0): "Current", (0, 3, -1, 0, 0, 0, 0, 0): "VolumeFlowRate",
+    (0, 1, 0, 0, 0, 0, 0, 0): "LinearDisplacement", (0, 0, 0, 0, 0, 0, 0, 1): "AngularDisplacement",
+    (0, 0, 1, 1, 0, 0, 0, 0): "Charge", (0, 3, 0, 0, 0, 0, 0, 0): "Volume",
+    (0, 1, -2, 0, 0, 0, 0, 0): "LinearAcceleration", (0, 0, -2, 0, 0, 0, 0, 1): "AngularAcceleration",
+}
+_TORQUE_UNITS = re.compile(r"^(k|M)?N\.?m$")
+# name suffixes that give a variable's axis (OSP-IS AxisType x|y|z; north-east-down is x-y-z)
+_AXES = {"north": "x", "east": "y", "down": "z", "x": "x", "y": "y", "z": "z"}
+_MAX_TYPED = 3  # OSP-IS: a typed group holds at most three variables
+
+for _prefix, _uri in (("", SYSTEM_NS),):
+    ET.register_namespace(_prefix, _uri)
+
+
+def _s(tag: str) -> str:
+    return f"{{{SYSTEM_NS}}}{tag}"
+
+
+def _m(tag: str) -> str:
+    return f"{{{MODEL_NS}}}{tag}"
+
+
+@dataclass
+class Group:
+    """One OSP-IS variable group of a model: its type (element name), name, variables
+    (names in the modelDescription) and their axes (or None)."""
+    type: str
+    name: str
+    variables: list
+    axes: list = field(default_factory=list)
+    causality: str = ""
+    unit: Optional[str] = None
+
+
+def quantity(var, definitions: dict) -> Optional[str]:
+    """The OSP-IS group type for a Real variable's unit, or None."""
+    if var.type != "Real" or not var.unit:
+        return None
+    resolved = units.resolve(var.unit, definitions)
+    if resolved is None or resolved.exponents is None:
+        return None
+    kind = QUANTITIES.get(tuple(resolved.exponents))
+    if kind == "Torque" and not _TORQUE_UNITS.match(var.unit):
+        return None  # J, W.s, ...: same base units as a torque, another quantity
+    return kind
+
+
+def _stem(name: str) -> tuple[str, Optional[str]]:
+    head, sep, tail = name.rpartition("_")
+    if sep and head and tail.lower() in _AXES:
+        return head, _AXES[tail.lower()]
+    return name, None
+
+
+def groups(interface) -> list[Group]:
+    """The variable groups of one model: inputs and outputs with an OSP-IS quantity, those
+    that share a stem, causality and unit together (up to three, with axes), the others
+    alone; untyped inputs/outputs that share a stem form a Generic group."""
+    buckets: dict = {}
+    for var in interface.variables.values():
+        if var.causality not in ("input", "output"):
+            continue
+        kind = quantity(var, interface.units)
+        stem, axis = _stem(var.name)
+        key = (kind or "Generic", var.causality, var.unit if kind else None, stem)
+        buckets.setdefault(key, []).append((var.name, axis))
+    result, names = [], set(interface.variables)
+    taken: set = set()
+
+    def unique(name: str) -> str:
+        candidate, i = name, 2
+        while candidate in taken:
+            candidate, i = f"{name}_{i}", i + 1
+        taken.add(candidate)
+        return candidate
+    for (kind, causality, unit, stem), members in buckets.items():
+        axes = [a for _, a in members]
+        together = len(members) >= 2 and len(set(axes)) == len(axes) and None not in axes
+        if kind == "Generic":
+            if together:
+                result.append(Group(kind, unique(stem), [n for n, _ in members], [None] * len(members),
+                                    causality))
+            continue
+        if together and len(members) <= _MAX_TYPED:
+            result.append(Group(kind, unique(stem if stem not in names else f"{stem}_group"),
+                                [n for n, _ in members], axes, causality, unit))
+        else:
+            for name, _ in members:
+                result.append(Group(kind, unique(name), [name], [None], causality, unit))
+    result.sort(key=lambda g: (GROUP_ORDER.index(g.type), g.name))
+    return result
+
+
+def _model_description_xml(interface, model_groups: list[Group]) -> str:
+    root = ET.Element("OspModelDescription", {"xmlns": MODEL_NS, "version": "1.0"})
+    used = sorted({g.unit for g in model_groups if g.unit})
+    if used:
+        definitions = ET.SubElement(root, "UnitDefinitions")
+        for name in used:
+            resolved = units.resolve(name, interface.units)
+            unit = ET.SubElement(definitions, "Unit", {"name": name})
+            attributes = {b: str(e) for b, e in zip(model_description.BASE_UNITS, resolved.exponents) if e}
+            if resolved.factor != 1.0:
+                attributes["factor"] = repr(resolved.factor)
+            if resolved.offset != 0.0:
+                attributes["offset"] = repr(resolved.offset)
+            ET.SubElement(unit, "BaseUnit", attributes)
+    container = ET.SubElement(root, "VariableGroups")
+    for g in model_groups:
+        element = ET.SubElement(container, g.type, {"name": g.name})
+        for name, axis in zip(g.variables, g.axes):
+            attributes = {"ref": name}
+            if g.unit:
+                attributes["unit"] = g.unit
+            if axis:
+                attributes["axis"] = axis
+            ET.SubElement(element, "Variable", attributes)
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def not_exported(scenario: Scenario, sys) -> list[str]:
+    """What the OSP configuration cannot hold, each naming the scenario item at fault."""
+    skipped = []
+    for i, event in enumerate(scenario.events):
+        if event.time is not None and event.time > scenario.start_time:
+            skipped.append(f"events[{i}] at t = {event.time:g} s ({', '.join(event.set)}): OSP-IS has no "
+                           f"time events (only t0 values, as InitialValues)")
+        if event.when is not None:
+            skipped.append(f"events[{i}] (when {event.when.variable} ...): OSP-IS has no conditional events")
+    if scenario.variants:
+        skipped.append(f"variants ({', '.join(v.label for v in scenario.variants)}): export one case "
+                       f"(--variant, Scenario.with_variant)")
+    slow = [f"{n} ({m * scenario.step:g} s)" for n, m in sys.multiples.items() if m > 1]
+    if slow and scenario.output_visibility != "after_step":
+        skipped.append(f"output_visibility 'communication_point' for {', '.join(slow)}: libcosim shows a "
+                       f"slower component's outputs as soon as it has stepped; set output_visibility = "
+                       f"'after_step' to match")
+    if scenario.algorithm != "jacobi":
+        skipped.append(f"algorithm {scenario.algorithm!r}: OSP fixedStep is Jacobi (every component steps "
+                       f"from the same exchanged values)")
+    for column, dotted, unit in scenario.logging.columns():
+        if column != dotted or unit is not None:
+            skipped.append(f"logging column {column!r} ({dotted}{' in ' + unit if unit else ''}): LogConfig "
+                           f"logs variables under their own names and units; {dotted} is logged instead")
+    if scenario.metrics:
+        skipped.append(f"metrics ({', '.join(scenario.metrics)})")
+    return skipped
+
+
+def _copy_fmus(sys, folder: Path) -> dict:
+    """Copy each distinct FMU into ``folder`` (a subfolder named after the component when
+    another FMU has the same file name or modelName); component -> path in the folder."""
+    placed: dict = {}  # resolved source -> destination
+    by_name: dict = {}  # file name / modelName -> resolved source
+    where = {}
+    for component in sys.order:
+        interface = sys.interfaces[component]
+        source = interface.path.resolve()
+        if source not in placed:
+            keys = (interface.path.name, f"model:{interface.model_name}")
+            clash = any(by_name.get(k, source) != source for k in keys)
+            destination = folder / (f"{component}/" if clash else "") / interface.path.name
+            destination.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source, destination)
+            placed[source] = destination
+            for k in keys:
+                by_name.setdefault(k, source)
+        where[component] = placed[source]
+    return where
+
+
+def export(scenario: Scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
+    """Write the OSP configuration of ``scenario`` into ``folder``; return the path of its
+    OspSystemStructure.xml and the list of what could not be exported. Raises
+    ScenarioError (naming the component and variable) for values OSP-IS cannot hold."""
+    sys = system_mod.build(scenario, fmus_folder)
+    skipped = not_exported(scenario, sys)
+    settings: dict = {}
+    for s in list(sys.parameters) + ([sys.steering] if sys.steering else []) + \
+            [x for tick, group in sys.events if tick == 0 for x in group]:
+        var = s.target.variable
+        if var.type not in ("Real", "Integer", "Boolean", "String"):
+            raise ScenarioError(f"{scenario.source or scenario.name}: {s.target.label} is {var.type}: an OSP-IS "
+                                f"InitialValue is Real, Integer, Boolean or String")
+        settings.setdefault(s.target.component, {})[var.name] = (var.type, s.value)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    fmu_at = _copy_fmus(sys, folder)
+    model_groups = {}
+    for component in sys.order:
+        interface = sys.interfaces[component]
+        model_groups[component] = {g.name: g for g in groups(interface)}
+        target = fmu_at[component].parent / f"{interface.model_name}_OspModelDescription.xml"
+        target.write_text(_model_description_xml(interface, list(model_groups[component].values())))
+
+    root = ET.Element(_s("OspSystemStructure"), {"version": "0.1"})
+    ET.SubElement(root, _s("StartTime")).text = repr(float(scenario.start_time))
+    ET.SubElement(root, _s("EndTime")).text = repr(float(scenario.stop_time))
+    ET.SubElement(root, _s("BaseStepSize")).text = repr(float(scenario.step))
+    ET.SubElement(root, _s("Algorithm")).text = "fixedStep"
+    simulators = ET.SubElement(root, _s("Simulators"))
+    for component in sys.order:
+        attributes = {"name": component, "source": fmu_at[component].relative_to(folder).as_posix()}
+        if sys.multiples[component] != 1 or scenario.components[component].step is not None:
+            attributes["stepSize"] = repr(sys.multiples[component] * scenario.step)
+        simulator = ET.SubElement(simulators, _s("Simulator"), attributes)
+        if component in settings:
+            values = ET.SubElement(simulator, _s("InitialValues"))
+            for name, (vtype, value) in settings[component].items():
+                initial = ET.SubElement(values, _s("InitialValue"), {"variable": name})
+                ET.SubElement(initial, _s(vtype), {"value": _value_text(vtype, value)})
+
+    grouped, plain, transformed = _connections(sys, model_groups)
+    if transformed:
+        functions = ET.SubElement(root, _s("Functions"))
+        for name, link in transformed:
+            ET.SubElement(functions, _s("LinearTransformation"), {
+                "name": name, "factor": repr(link.convert.factor), "offset": repr(link.convert.offset)})
+    connections = ET.SubElement(root, _s("Connections"))
+    for link in plain:  # OSP-IS 0.1: VariableConnection*, SignalConnection*, VariableGroupConnection*
+        connection = ET.SubElement(connections, _s("VariableConnection"))
+        for end in (link.source, link.target):
+            ET.SubElement(connection, _s("Variable"), {"simulator": end.component, "name": end.variable.name})
+    for name, link in transformed:
+        into = ET.SubElement(connections, _s("SignalConnection"))
+        ET.SubElement(into, _s("Variable"), {"simulator": link.source.component, "name": link.source.variable.name})
+        ET.SubElement(into, _s("Signal"), {"function": name, "name": "in"})
+        out = ET.SubElement(connections, _s("SignalConnection"))
+        ET.SubElement(out, _s("Signal"), {"function": name, "name": "out"})
+        ET.SubElement(out, _s("Variable"), {"simulator": link.target.component, "name": link.target.variable.name})
+    for (a, ga), (b, gb) in grouped:
+        connection = ET.SubElement(connections, _s("VariableGroupConnection"))
+        ET.SubElement(connection, _s("VariableGroup"), {"simulator": a, "name": ga})
+        ET.SubElement(connection, _s("VariableGroup"), {"simulator": b, "name": gb})
+    ET.indent(root)
+    comment = f"<!-- scenario {scenario.name!r}: {scenario.description} (exported by cosim.osp) -->\n"
+    text = ET.tostring(root, encoding="unicode", xml_declaration=True)
+    declaration, _, body = text.partition("\n")
+    structure = folder / STRUCTURE_FILE
+    structure.write_text(f"{declaration}\n{comment}{body}\n")
+    (folder / LOG_FILE).write_text(_log_config(scenario))
+    return structure, skipped
+
+
+def _connections(sys, model_groups: dict):
+    """Split the links into group connections (both ends typed groups of the same type and
+    size, linked member by member without conversion), plain ones and converted ones."""
+    remaining = list(sys.links)
+    by_ends = {(l.source.component, l.source.variable.name): l for l in remaining}
+    grouped = []
+    for a in sys.order:
+        for ga in model_groups[a].values():
+            if ga.causality != "output" or len(ga.variables) < 2:
+                continue
+            links = [by_ends.get((a, v)) for v in ga.variables]
+            if None in links or any(not l.convert.identity for l in links):
+                continue
+            b = links[0].target.component
+            if any(l.target.component != b for l in links):
+                continue
+            targets = [l.target.variable.name for l in links]
+            match = next((gb for gb in model_groups[b].values()
+                          if gb.type == ga.type and gb.causality == "input" and gb.variables == targets), None)
+            if match is not None:
+                grouped.append(((a, ga.name), (b, match.name)))
+                for l in links:
+                    remaining.remove(l)
+    plain = [l for l in remaining if l.convert.identity]
+    transformed, names = [], set()
+    for l in remaining:
+        if not l.convert.identity:
+            name = re.sub(r"[^A-Za-z0-9_]", "_", f"to_{l.target.component}_{l.target.variable.name}")
+            while name in names or name in sys.interfaces:
+                name += "_"
+            names.add(name)
+            transformed.append((name, l))
+    return grouped, plain, transformed
+
+
+def _log_config(scenario: Scenario) -> str:
+    root = ET.Element("simulators", {"xmlns": LOG_NS, "timeStampedFileNames": "false"})
+    per_component: dict = {}
+    for _, dotted, _ in scenario.logging.columns():
+        component, _, variable = dotted.partition(".")
+        per_component.setdefault(component, []).append(variable)
+    for component, variables in per_component.items():
+        simulator = ET.SubElement(root, "simulator", {"name": component,
+                                                      "decimationFactor": str(scenario.logging.decimation)})
+        for variable in variables:
+            ET.SubElement(simulator, "variable", {"name": variable})
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+# ----------------------------------------------------------------------------- import
+
+def _local(tag: str) -> str:
+    return tag.rpartition("}")[2]
+
+
+def _children(element, name: str) -> list:
+    return [c for c in element if _local(c.tag) == name]
+
+
+def _child(element, name: str):
+    found = _children(element, name)
+    return found[0] if found else None
+
+
+def _number(text, where: str) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{where}: expected a number, got {text!r}") from None
+
+
+def _source_path(source: str, base: Path, where: str) -> Path:
+    parsed = urlparse(source)
+    if parsed.scheme in ("", "file") or (len(parsed.scheme) == 1 and source[1] == ":"):
+        text = unquote(parsed.path) if parsed.scheme == "file" else source
+        path = Path(text)
+        return path if path.is_absolute() else (base / path).resolve()
+    raise ScenarioError(f"{where}: source {source!r}: only local FMU files can run here (not {parsed.scheme}://)")
+
+
+def _read_groups(path: Path) -> dict:
+    """name -> (variables, nested group names) for every group of an OspModelDescription,
+    nested ones included (libcosim resolves a name at any depth)."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as error:
+        raise ScenarioError(f"{path}: not XML: {error}") from None
+    found: dict = {}
+
+    def visit(element):
+        name = element.get("name")
+        variables = [v.get("ref") for v in _children(element, "Variable")]
+        nested = [c for c in element if _local(c.tag) != "Variable"]
+        found.setdefault(name, (variables, [c.get("name") for c in nested]))
+        for c in nested:
+            visit(c)
+    container = _child(root, "VariableGroups")
+    for element in (container if container is not None else []):
+        visit(element)
+    return found
+
+
+def _expand(a: str, ga: str, b: str, gb: str, emds: dict, where: str) -> list:
+    """Pairs of variable names of a VariableGroupConnection, as libcosim pairs them
+    (nested groups by position, then variables by position)."""
+    for simulator, name in ((a, ga), (b, gb)):
+        if simulator not in emds:
+            raise ScenarioError(f"{where}: simulator {simulator!r} has no OspModelDescription "
+                                f"(<modelName>_OspModelDescription.xml beside its FMU or the configuration)")
+        if name not in emds[simulator]:
+            raise ScenarioError(f"{where}: simulator {simulator!r} has no variable group {name!r} "
+                                f"(groups: {', '.join(sorted(emds[simulator])) or 'none'})")
+    va, na = emds[a][ga]
+    vb, nb = emds[b][gb]
+    if len(va) != len(vb) or len(na) != len(nb):
+        raise ScenarioError(f"{where}: groups {a}:{ga} ({len(va)} variables, {len(na)} groups) and {b}:{gb} "
+                            f"({len(vb)} variables, {len(nb)} groups) differ in size")
+    pairs = []
+    for x, y in zip(na, nb):
+        pairs += _expand(a, x, b, y, emds, where)
+    return pairs + [((a, x), (b, y)) for x, y in zip(va, vb)]
+
+
+def load(path, stop_time: Optional[float] = None) -> Scenario:
+    """A Scenario from an OspSystemStructure.xml (or a folder holding one) of FMI 2.0
+    co-simulation FMUs.
+
+    Supported (OSP-IS 0.1, with libcosim's reading): StartTime, EndTime (or ``stop_time``),
+    BaseStepSize (libcosim's default 0.1 s if absent), Algorithm fixedStep, Simulators
+    with local sources and stepSize, InitialValues, VariableConnection (directed by the
+    variables' causalities), VariableGroupConnection (groups from the OspModelDescriptions
+    beside the FMUs or the configuration, nested groups included), LinearTransformation
+    functions (which must match the conversion the master derives from the units: this
+    master converts by units only). Refused, naming the element: Sum and VectorSum
+    functions, SignalGroupConnection, the ecco algorithm. Logged: LogConfig.xml's
+    variables if the folder has one, else every output; multi-rate semantics are OSP's
+    (output_visibility 'after_step')."""
+    path = Path(path)
+    structure = path / STRUCTURE_FILE if path.is_dir() else path
+    where = str(structure)
+    if not structure.is_file():
+        raise ScenarioError(f"{where}: no such OSP configuration")
+    try:
+        root = ET.parse(structure).getroot()
+    except ET.ParseError as error:
+        raise ScenarioError(f"{where}: not XML: {error}") from None
+    if root.tag != _s("OspSystemStructure"):
+        raise ScenarioError(f"{where}: the root is {root.tag!r}, not OspSystemStructure in namespace {SYSTEM_NS}")
+    if root.get("version") != "0.1":
+        raise ScenarioError(f"{where}: OspSystemStructure version {root.get('version')!r}; OSP-IS 0.1 is read")
+    base = structure.parent.resolve()
+    algorithm = (_child(root, "Algorithm").text or "").strip() if _child(root, "Algorithm") is not None else "fixedStep"
+    if algorithm != "fixedStep":
+        raise ScenarioError(f"{where}: Algorithm {algorithm!r}: this master runs fixedStep only")
+    start = _number(_child(root, "StartTime").text, f"{where}: StartTime") if _child(root, "StartTime") is not None else 0.0
+    end = _child(root, "EndTime")
+    if stop_time is None:
+        if end is None:
+            raise ScenarioError(f"{where}: no EndTime (OSP-IS 0.1 has none; libcosim's 0.1.1 schema does): "
+                                f"give the stop time")
+        stop_time = _number(end.text, f"{where}: EndTime")
+    step = _number(_child(root, "BaseStepSize").text, f"{where}: BaseStepSize") \
+        if _child(root, "BaseStepSize") is not None else 0.1
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", base.name.removesuffix("_osp"))[:100] or "osp"
+    data = {"name": name if name not in (".", "..") else "osp", "start_time": start, "stop_time": stop_time,
+            "step": step, "output_visibility": "after_step", "components": {}, "connections": [],
+            "logging": {"variables": []}}
+    interfaces, emds, order = {}, {}, []
+    simulators = _child(root, "Simulators")
+    for simulator in (simulators if simulators is not None else []):
+        component = simulator.get("name")
+        at = f"{where}: Simulator {component!r}"
+        fmu = _source_path(simulator.get("source", ""), base, at)
+        try:
+            interface = model_description.read(fmu)
+        except model_description.FmuError as error:
+            raise ScenarioError(f"{at}: {error}") from None
+        interfaces[component] = interface
+        order.append(component)
+        entry = {"fmu": str(fmu), "parameters": {}}
+        if simulator.get("stepSize") is not None:
+            entry["step"] = _number(simulator.get("stepSize"), f"{at}: stepSize")
+        values = _child(simulator, "InitialValues")
+        for initial in (values if values is not None else []):
+            typed = list(initial)[0]
+            kind, text = _local(typed.tag), typed.get("value")
+            try:
+                value = {"Real": float, "Integer": int, "Boolean": lambda v: v.strip() in ("true", "1"),
+                         "String": str}[kind](text)
+            except (KeyError, ValueError):
+                raise ScenarioError(f"{at}: InitialValue {initial.get('variable')!r}: {kind} {text!r} "
+                                    f"is not a Real, Integer, Boolean or String value") from None
+            entry["parameters"][initial.get("variable")] = value
+        data["components"][component] = entry
+        for folder in (fmu.parent, base):
+            candidate = folder / f"{interface.model_name}_OspModelDescription.xml"
+            if candidate.is_file():
+                emds[component] = _read_groups(candidate)
+                break
+    data["order"] = order
+
+    def variable(simulator: str, name: str, at: str):
+        if simulator not in interfaces:
+            raise ScenarioError(f"{at}: no simulator {simulator!r} (simulators: {', '.join(order)})")
+        try:
+            return interfaces[simulator].variable(name, simulator)
+        except KeyError as error:
+            raise ScenarioError(f"{at}: {error.args[0]}") from None
+
+    def connect(a, b, at: str):
+        va, vb = variable(*a, at), variable(*b, at)
+        source, target = (a, b) if va.causality in ("output", "calculatedParameter") else (b, a)
+        entry = {"from": ".".join(source), "to": ".".join(target)}
+        if va.type == "Real" and bool(va.unit) != bool(vb.unit):
+            entry["assume_unit"] = va.unit or vb.unit  # libcosim copies the value as it is
+        data["connections"].append(entry)
+
+    connections = _child(root, "Connections")
+    connections = list(connections) if connections is not None else []
+    for i, element in enumerate(connections):
+        kind, at = _local(element.tag), f"{where}: Connections[{i}] ({_local(element.tag)})"
+        ends = [(e.get("simulator"), e.get("name")) for e in element if _local(e.tag) in ("Variable", "VariableGroup")]
+        if kind == "VariableConnection":
+            connect(ends[0], ends[1], at)
+        elif kind == "VariableGroupConnection":
+            (a, ga), (b, gb) = ends
+            for x, y in _expand(a, ga, b, gb, emds, at):
+                connect(x, y, at)
+        elif kind == "SignalGroupConnection":
+            raise ScenarioError(f"{at}: signal groups (VectorSum functions) are not supported by this master")
+    transforms = []
+    functions = _child(root, "Functions")
+    for function in (functions if functions is not None else []):
+        kind, fname = _local(function.tag), function.get("name")
+        at = f"{where}: Functions/{kind} {fname!r}"
+        if kind != "LinearTransformation":
+            raise ScenarioError(f"{at}: only LinearTransformation functions are supported by this master")
+        signal_ends = {}
+        for element in connections:
+            if _local(element.tag) != "SignalConnection":
+                continue
+            signal, var = _child(element, "Signal"), _child(element, "Variable")
+            if signal is not None and var is not None and signal.get("function") == fname:
+                signal_ends[signal.get("name")] = (var.get("simulator"), var.get("name"))
+        if set(signal_ends) != {"in", "out"}:
+            raise ScenarioError(f"{at}: needs a SignalConnection to 'in' and one from 'out' "
+                                f"(found {sorted(signal_ends)})")
+        variable(*signal_ends["in"], at), variable(*signal_ends["out"], at)
+        source, target = ".".join(signal_ends["in"]), ".".join(signal_ends["out"])
+        data["connections"].append({"from": source, "to": target})
+        transforms.append((source, target, _number(function.get("factor", "1"), f"{at}: factor"),
+                           _number(function.get("offset", "0"), f"{at}: offset"), at))
+    data["logging"]["variables"] = _logged(base, interfaces, order)
+    scenario = from_dict(data, where)
+    built = system_mod.build(scenario)
+    derived = {(f"{l.source.component}.{l.source.variable.name}", f"{l.target.component}.{l.target.variable.name}"):
+               l.convert for l in built.links}
+    for source, target, factor, offset, at in transforms:
+        convert = derived[source, target]
+        if abs(convert.factor - factor) > 1e-12 * abs(factor) or abs(convert.offset - offset) > 1e-12:
+            raise ScenarioError(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
+                                f"conversion of the variables' units ({convert.factor}, {convert.offset}); "
+                                f"this master converts by units only")
+    functional = {(s, t) for s, t, *_ in transforms}
+    for (source, target), convert in derived.items():
+        if (source, target) not in functional and not convert.identity:
+            raise ScenarioError(f"{where}: connection {source} -> {target} joins different units without a "
+                                f"LinearTransformation: libcosim copies the value unconverted, this master would "
+                                f"convert it (factor {convert.factor:g}, offset {convert.offset:g}); refused")
+    return scenario
+
+
+def _logged(base: Path, interfaces: dict, order: list) -> list:
+    log = base / LOG_FILE
+    if log.is_file():
+        try:
+            root = ET.parse(log).getroot()
+        except ET.ParseError as error:
+            raise ScenarioError(f"{log}: not XML: {error}") from None
+        names = []
+        for simulator in _children(root, "simulator"):
+            for var in _children(simulator, "variable"):
+                names.append(f"{simulator.get('name')}.{var.get('name')}")
+        if names:
+            return names
+    return [f"{c}.{v.name}" for c in order for v in interfaces[c].variables.values() if v.causality == "output"]
+
+
+# ----------------------------------------------------------------------------- CLI
+
+def cmd_export_osp(args) -> int:
+    import sys as _sys
+    from .scenario import load as load_scenario
+    try:
+        scenario = load_scenario(_scenario_file(args.scenario, args.scenarios))
+        if args.variant is not None:
+            labels = [v.label for v in scenario.variants]
+            if args.variant not in labels:
+                print(f"error: no variant {args.variant!r} (variants: {labels})", file=_sys.stderr)
+                return 2
+            scenario = scenario.with_variant(scenario.variants[labels.index(args.variant)])
+        fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
+        structure, skipped = export(scenario, fmus, args.out or Path(f"{scenario.name}_osp"))
+    except ScenarioError as error:
+        print(f"error: {error}", file=_sys.stderr)
+        return 2
+    print(f"wrote {structure} (run it: nfad run {structure.parent}, or cosim run {structure.parent})")
+    for item in skipped:
+        print(f"  not exported: {item}")
+    return 0
+
+
+def _scenario_file(text: str, folder: Path) -> Path:
+    path = Path(text)
+    if path.is_file():
+        return path
+    named = folder / f"{text}.toml"
+    return named if named.is_file() else path
+
+
+def add_parser(sub, root: Path) -> None:
+    exp = sub.add_parser("export-osp", help="write a scenario as an OSP configuration folder "
+                                            "(OspSystemStructure.xml, FMUs with OspModelDescriptions, LogConfig.xml)")
+    exp.add_argument("scenario", help="a scenario file, or the name of one in --scenarios")
+    exp.add_argument("--variant", default=None, help="export this variant of a study")
+    exp.add_argument("--out", type=Path, default=None, help="the folder to write (default <scenario>_osp)")
+    exp.add_argument("--fmus", type=Path, default=None, help="folder that {fmus} refers to")
+    exp.add_argument("--scenarios", type=Path, default=root / "scenarios")
+    exp.set_defaults(func=cmd_export_osp)
