@@ -25,10 +25,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
-def run_master(stop: float, fmus: Path) -> tuple[float, float]:
+def run_master(stop: float, fmus: Path, log: bool = True) -> tuple[float, float]:
     from cosim import scenario, simulation
     sc = scenario.load(ROOT / "scenarios" / "course_change.toml")
-    sc = sc.model_copy(update={"stop_time": stop})
+    update = {"stop_time": stop}
+    if not log:  # only the final heading (the CSV keeps t0 and the last row)
+        update["logging"] = sc.logging.model_copy(update={"variables": ["ship.heading"],
+                                                          "decimation": round(stop / sc.step)})
+        update["metrics"] = {}
+    sc = sc.model_copy(update=update)
     with tempfile.TemporaryDirectory() as out:
         sim = simulation.Simulation(sc, fmus=fmus, out=out)
         start = time.perf_counter()
@@ -39,8 +44,17 @@ def run_master(stop: float, fmus: Path) -> tuple[float, float]:
     return wall, heading
 
 
-def run_floor(stop: float, h: float = 0.1) -> tuple[float, float]:
-    """The same loop, Jacobi, with the pure models and no FMI."""
+LOGGED = [("ship", "heading"), ("ship", "heading_measured"), ("ship", "yaw_rate"), ("ship", "rudder_angle"),
+          ("autopilot", "rudder_order"), ("ship", "position_north"), ("ship", "position_east"),
+          ("disturbances", "disturbance_rudder"), ("disturbances", "heading_disturbance"),
+          ("autopilot", "energy_J"), ("autopilot", "steering_operations"),
+          ("autopilot", "rudder_order_integral_sq"), ("autopilot", "rudder_travel")]  # as the scenario logs
+
+
+def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, float]:
+    """The same loop, Jacobi, with the pure models and no FMI; with ``log`` it writes
+    the same CSV columns every step as the scenario does (logging is not FMI cost)."""
+    import csv
     from components.models.autopilot import NfadAutopilot
     from components.models.disturbances import Disturbances
     from components.models.ship import ShipPlant
@@ -52,6 +66,13 @@ def run_floor(stop: float, h: float = 0.1) -> tuple[float, float]:
     ship.initialize(0.0)
     ap.heading_measured, ap.yaw_rate = ship.heading_measured, ship.yaw_rate
     ap.initialize(0.0)
+    models = {"ship": ship, "disturbances": dist, "autopilot": ap}
+    logged = [(models[c], v) for c, v in LOGGED]
+    out = tempfile.NamedTemporaryFile("w", newline="", suffix=".csv")
+    writer = csv.writer(out)
+    writer.writerow(["time"] + [f"{c}.{v}" for c, v in LOGGED])
+    if log:
+        writer.writerow([0.0, *[getattr(m, v) for m, v in logged]])
     for k in range(round(stop / h)):
         t = k * h
         ship.rudder_order = ap.rudder_order
@@ -64,7 +85,11 @@ def run_floor(stop: float, h: float = 0.1) -> tuple[float, float]:
         dist.advance(t, h)
         ship.advance(t, h)
         ap.advance(t, h)
-    return time.perf_counter() - start, ship.heading
+        if log:
+            writer.writerow([(k + 1) * h, *[getattr(m, v) for m, v in logged]])
+    wall = time.perf_counter() - start
+    out.close()
+    return wall, ship.heading
 
 
 def run_ecos(stop: float, fmus: Path, h: float = 0.1) -> tuple[float, float]:
@@ -103,14 +128,19 @@ def main(argv=None) -> int:
     fmus = args.fmus.resolve()
     print(f"course_change, {args.stop:g} s at 0.1 s; {platform.machine()}, Python "
           f"{platform.python_version()}, {date.today()}")
-    ours, h_ours = run_master(args.stop, fmus)
-    floor, h_floor = run_floor(args.stop)
-    ecos, h_ecos = run_ecos(args.stop, fmus)
     n = round(args.stop / 0.1)
-    print(f"  ours (cosim + FMUs): {ours:7.2f} s  ({ours / n * 1e6:6.0f} us/step)  heading {math.degrees(h_ours):.6f} deg")
-    print(f"  floor (pure models): {floor:7.2f} s  ({floor / n * 1e6:6.0f} us/step)  heading {math.degrees(h_floor):.6f} deg")
-    print(f"  ecos (ecospy + FMUs):{ecos:7.2f} s  ({ecos / n * 1e6:6.0f} us/step)  heading {math.degrees(h_ecos):.6f} deg")
-    print(f"  ours/floor = {ours / floor:.2f} (target <= 1.3), ours/ecos = {ours / ecos:.2f} (target <= 1.2)")
+    rows = []
+    for label, run in (("ours (cosim + FMUs), 13 columns logged", lambda: run_master(args.stop, fmus)),
+                       ("floor (pure models), same CSV", lambda: run_floor(args.stop)),
+                       ("ours, no logging", lambda: run_master(args.stop, fmus, log=False)),
+                       ("floor, no logging", lambda: run_floor(args.stop, log=False)),
+                       ("ecos (ecospy + FMUs), no logging", lambda: run_ecos(args.stop, fmus))):
+        wall, heading = run()
+        rows.append(wall)
+        print(f"  {label:40s} {wall:7.2f} s ({wall / n * 1e6:5.0f} us/step)  heading {math.degrees(heading):.6f} deg")
+    ours, floor, ours_quiet, floor_quiet, ecos = rows
+    print(f"  ours/floor = {ours / floor:.2f} with logging, {ours_quiet / floor_quiet:.2f} without "
+          f"(target <= 1.3); ours/ecos = {ours_quiet / ecos:.2f} (both without logging; target <= 1.2)")
     return 0
 
 

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 
 def due(system, tick: int) -> list[str]:
+    if system.single_rate:
+        return system.order
     return [name for name in system.order if tick % system.multiples[name] == 0]
 
 
@@ -43,6 +45,10 @@ def jacobi_step(coupling, system, tick: int, time_of) -> None:
     for name in stepping:
         _step(coupling, system, name, tick, time_of)
     after_step = system.scenario.output_visibility == "after_step"
+    if system.single_rate:  # every component's step ends at the next tick
+        for name in stepping:
+            coupling.refresh(name)
+        return
     for name in system.order:  # those whose step ends at the next tick: now visible
         if (tick + 1) % system.multiples[name] == 0 or (after_step and name in stepping):
             coupling.refresh(name)

@@ -26,7 +26,9 @@ class CsvRecorder:
         return final or tick % self.decimation == 0
 
     def record(self, time: float, values: list) -> None:
-        self._writer.writerow([repr(float(time))] + [repr(v) if isinstance(v, float) else v for v in values])
+        # csv writes a float as str(), which is repr(): the shortest text that reads back
+        # to the same double
+        self._writer.writerow([float(time), *values])
         self.rows += 1
         self._pending += 1
         if self._pending >= self._flush_every:

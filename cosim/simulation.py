@@ -83,6 +83,11 @@ class Coupling:
         for (component, vtype), (refs, vals) in grouped.items():
             self.instances[component].set(vtype, refs, vals)
 
+    def reader(self, endpoints: list):
+        """A function returning the visible values of ``endpoints`` (all observed)."""
+        keys = [(self.visible[e.component], (e.variable.type, e.variable.value_reference)) for e in endpoints]
+        return lambda: [seen[key] for seen, key in keys]
+
     def read(self, endpoints: list) -> list:
         """Visible values (live from the FMU for variables that are not observed)."""
         out = []
@@ -172,6 +177,8 @@ class Simulation:
                 self.coupling.refresh(name)
             columns = [column for column, _ in self.system.columns]
             self._recorder = recorder.CsvRecorder(self.result_csv, columns, self.scenario.logging.decimation)
+            self._logged = self.coupling.reader(self.system.logged)  # logged endpoints are all observed
+            self._conversions = [(i, c) for i, (_, c) in enumerate(self.system.columns) if not c.identity]
             self._record(final=False)
         except BaseException as error:
             self._fail(error)
@@ -274,9 +281,11 @@ class Simulation:
 
     def _record(self, final: bool) -> None:
         if self._recorder is not None and self._recorder.wants(self.tick, final):
-            values = self.coupling.read(self.system.logged)
-            self._recorder.record(self.time, [v if c.identity else c(v)
-                                              for v, (_, c) in zip(values, self.system.columns)])
+            values = self._logged()
+            if self._conversions:
+                for i, convert in self._conversions:
+                    values[i] = convert(values[i])
+            self._recorder.record(self.time, values)
 
     def _fail(self, error: BaseException) -> None:
         status = "interrupted" if isinstance(error, KeyboardInterrupt) else "failed"

@@ -67,9 +67,11 @@ class System:
     triggers: list = field(default_factory=list)  # conditional events, in sequence
     columns: list = field(default_factory=list)  # (column name, Conversion) per logged endpoint
     ticks: int = 0  # base steps from start to stop time (scenario.ticks, computed once)
+    single_rate: bool = False  # every component steps at the base step
 
     def __post_init__(self):
         self.ticks = self.scenario.ticks
+        self.single_rate = all(m == 1 for m in self.multiples.values())
 
 
 def _value(component: str, var: Variable, raw, interface: FmuInterface, where: str):

@@ -83,6 +83,7 @@ class _SlaveMethods:
         self._start_time = 0.0
         self._warned = set()
         self._inputs_changed = False
+        self._step_warning = getattr(self.model, "step_warning", None)
         for spec in self.specs:
             self.register_variable(self._variable(spec))
         # value reference -> spec, per FMI type: the get/set paths below look names up
@@ -185,15 +186,21 @@ class _SlaveMethods:
                            f"{step_size!r} at t = {current_time!r} must be finite and > 0")
             return False
 
-        def step():
-            check = getattr(self.model, "step_warning", None)
+        try:
+            check = self._step_warning
             warning = check(step_size) if check is not None else None
             if warning and warning not in self._warned:  # once per instance and message
                 self._warned.add(warning)
                 self.log_warning(f"{self.instance_name}: {warning}")
             self.model.advance(current_time, step_size)
             return True
-        return bool(self._guarded(f"do_step at t = {current_time!r}", step, failure=False))
+        except ParameterError as error:
+            self.log_error(f"{self.instance_name}: do_step at t = {current_time!r}: {error}")
+        except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            self._phase = "failed"
+            self.log_error(f"{self.instance_name}: do_step at t = {current_time!r} failed:\n"
+                           f"{traceback.format_exc()}")
+        return False
 
     def terminate(self):
         self._phase = "terminated"
