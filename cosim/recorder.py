@@ -7,11 +7,18 @@ import csv
 import json
 import platform
 import sys
+import time as wallclock
 from pathlib import Path
 
 
 class CsvRecorder:
-    def __init__(self, path: Path, columns: list[str], decimation: int = 1, flush_every: int = 200):
+    """Rows are flushed to disk every ``flush_every`` rows or ``flush_seconds`` of wall
+    time, whichever comes first, and at close: a failed run (closed by the master)
+    loses nothing; a killed process (SIGKILL, an FMU that aborts it) at most the rows of
+    the last ``flush_seconds``."""
+
+    def __init__(self, path: Path, columns: list[str], decimation: int = 1, flush_every: int = 200,
+                 flush_seconds: float = 0.5):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.decimation = decimation
@@ -20,6 +27,8 @@ class CsvRecorder:
         self._writer.writerow(["time"] + columns)
         self._pending = 0
         self._flush_every = flush_every
+        self._flush_seconds = flush_seconds
+        self._flushed_at = wallclock.monotonic()
         self.rows = 0
 
     def wants(self, tick: int, final: bool) -> bool:
@@ -31,9 +40,10 @@ class CsvRecorder:
         self._writer.writerow([float(time), *values])
         self.rows += 1
         self._pending += 1
-        if self._pending >= self._flush_every:
+        if self._pending >= self._flush_every or wallclock.monotonic() - self._flushed_at > self._flush_seconds:
             self._file.flush()
             self._pending = 0
+            self._flushed_at = wallclock.monotonic()
 
     def close(self) -> None:
         if not self._file.closed:

@@ -6,6 +6,7 @@ import html
 import importlib
 from pathlib import Path
 
+from components.fmi import fault  # noqa: E402
 from components.fmi.variables import normalise
 
 # per FMU: the model class and the modules whose docstrings hold its equations
@@ -31,7 +32,7 @@ STYLE = ("body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height
 def render(fmu_name: str, description: str) -> str:
     module_name, class_name, docs = MODULES[fmu_name]
     model = getattr(importlib.import_module(module_name), class_name)
-    specs = normalise(model.VARIABLES, class_name)
+    specs = normalise(fault.table(model), class_name)
     e = html.escape
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(fmu_name)}</title>"
              f"<style>{STYLE}</style></head><body>",

@@ -7,6 +7,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from components.fmi import fault  # noqa: E402
 from components.fmi.variables import normalise  # noqa: E402
 from components.models.autopilot import NfadAutopilot  # noqa: E402
 from components.models.disturbances import Disturbances  # noqa: E402
@@ -31,7 +32,7 @@ def render() -> str:
              "(the FMUs are generated from the same tables). SI units, angles in rad "
              "(display unit deg).", ""]
     for fmu, model in FMUS:
-        specs = normalise(model.VARIABLES, model.__name__)
+        specs = normalise(fault.table(model), model.__name__)
         lines += [f"## {fmu}.fmu", ""]
         for kind in ("parameter", "calculated", "input", "output"):
             group = [s for s in specs if s.kind == kind]

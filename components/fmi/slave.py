@@ -31,7 +31,7 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2
 from pythonfmu.enums import Fmi2Status
 
 from ..models.errors import ParameterError
-from . import model_description
+from . import fault, model_description
 from .variables import normalise
 
 _TYPES = {"real": Real, "integer": Integer, "string": String, "boolean": Boolean}
@@ -77,7 +77,8 @@ class _SlaveMethods:
 
     def _attach(self, model_class):
         self.model = model_class()
-        self.specs = normalise(self.model.VARIABLES, model_class.__name__)
+        fault.defaults(self.model)
+        self.specs = normalise(fault.table(model_class), model_class.__name__)
         self._spec_by_name = {s.name: s for s in self.specs}
         self._phase = "instantiated"  # -> "initialization" -> "stepping" | "failed"
         self._start_time = 0.0
@@ -186,6 +187,8 @@ class _SlaveMethods:
                            f"{step_size!r} at t = {current_time!r} must be finite and > 0")
             return False
 
+        if self.model.fault_time >= 0.0 and fault.due(self.model, current_time):
+            return fault.strike(self.model, self.instance_name, current_time, self.log_error)
         try:
             check = self._step_warning
             warning = check(step_size) if check is not None else None
