@@ -70,6 +70,20 @@ def _wrap_models() -> list[str]:
     return wrapped
 
 
+def _round_trip(sim, n: int = 5000) -> float:
+    """Seconds per fmi2GetReal of one value on the ship, the raw C function with
+    preallocated arrays: the least any master pays per FMI call into a pythonfmu FMU."""
+    import ctypes
+    ship = sim.instances["ship"]
+    function = ship.slave._functions["fmi2GetReal"]
+    vr, out = (ctypes.c_uint * 1)(sim.system.interfaces["ship"].variable("heading", "ship").value_reference), \
+        (ctypes.c_double * 1)()
+    start = time.perf_counter()
+    for _ in range(n):
+        function(ship.slave.component, vr, 1, out)
+    return (time.perf_counter() - start) / n
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--stop", type=float, default=1000.0)
@@ -81,6 +95,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as out:
         sim = simulation.Simulation(sc, fmus=args.fmus.resolve(), out=out)
         sim.initialize()
+        round_trip = _round_trip(sim)
         models = _wrap_models()
         if not models:
             print("error: no model classes found to time (are these our FMUs?)", file=sys.stderr)
@@ -106,9 +121,13 @@ def main(argv=None) -> int:
                          ("logging (read + CSV row)", logging_), ("master bookkeeping", master),
                          ("total", total)):
         print(f"  {label:32s} {value / steps * 1e6:7.1f} us/step  {100 * value / total:5.1f} %")
-    calls = COUNTS["fmi calls"]
-    print(f"  FMI calls per step (doStep + batched get/set groups): {calls / steps:.1f}; "
-          f"{fmi / calls * 1e6:.1f} us each without the model")
+    # single-rate: per step each component gets one doStep, one batched get per type it is
+    # observed in, one batched set per type it receives
+    calls = sum(1 + len(coupling._reads[c]) + len(coupling._writes[c]) for c in sim.instances)
+    print(f"  FMI calls per step (doStep, batched fmi2Get*/fmi2Set*): {calls}; "
+          f"{fmi / steps / calls * 1e6:.1f} us each on average without the model")
+    print(f"  least cost of one FMI call into a pythonfmu FMU (fmi2GetReal of one value, raw C "
+          f"call): {round_trip * 1e6:.1f} us")
     return 0
 
 
