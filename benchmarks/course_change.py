@@ -5,8 +5,11 @@
 2. the same three pure models stepped in-process without FMI (the Python floor);
 3. ecos (ecospy) running the same FMUs with the same connections.
 
-Prints wall times, the ratios ours/floor and ours/ecos, and the final heading of each
-(they should agree closely; ecos initializes differently, so not to the last bit).
+Prints wall times, the ratios ours/floor and ours/ecos, and the final heading of each:
+the floor does the same computation as the master (Jacobi, inputs from the outputs at
+t_k, the ship's outputs refreshed after its inputs are set) and ends on the same
+heading to the last bit; ecos too, here. Both ratios are given with the CSV logging
+and without it (the floor then writes the same CSV columns: logging is not FMI cost).
 A benchmark, not a test: figures depend on the machine. Usage:
     python benchmarks/course_change.py [--stop 3000] [--fmus fmus]
 """
@@ -75,13 +78,16 @@ def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, flo
         writer.writerow([0.0, *[getattr(m, v) for m, v in logged]])
     for k in range(round(stop / h)):
         t = k * h
-        ship.rudder_order = ap.rudder_order
+        # Jacobi as the master does it: every input from the outputs as they were at t_k
+        rudder_order, yaw_rate, heading_measured, heading = (ap.rudder_order, ship.yaw_rate,
+                                                             ship.heading_measured, ship.heading)
+        ship.rudder_order = rudder_order
         ship.disturbance_rudder, ship.heading_disturbance = dist.disturbance_rudder, dist.heading_disturbance
         ship.current_velocity_north, ship.current_velocity_east = (dist.current_velocity_north,
                                                                    dist.current_velocity_east)
-        ship.refresh_outputs()
-        ap.heading_measured, ap.yaw_rate = ship.heading_measured, ship.yaw_rate
-        dist.heading = ship.heading
+        ship.refresh_outputs()  # as the FMU does after its inputs are set (direct feedthrough)
+        ap.heading_measured, ap.yaw_rate = heading_measured, yaw_rate
+        dist.heading = heading
         dist.advance(t, h)
         ship.advance(t, h)
         ap.advance(t, h)
