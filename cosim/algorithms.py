@@ -6,8 +6,8 @@ step at tick k first receives its inputs from the current outputs of its sources
 
 A component's outputs are visible (to connections and logging) as they were at its
 latest communication point: a slow component's outputs are held between its own
-communication points. ``output_visibility = "after_step"`` shows them as soon as it
-has stepped instead, as OSP's libcosim and ecos do (m - 1 base steps earlier).
+communication points, as OSP's libcosim does. ``output_visibility = "after_step"``
+shows them as soon as it has stepped instead, as ecos does (m - 1 base steps earlier).
 
 * Jacobi (default): all components due at tick k read the outputs as they were at
   tick k, then all step. Every connection delays a signal by the receiver's step:

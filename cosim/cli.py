@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 # modules that add their own subcommand (add_parser(sub, root)); keep their imports light
-_COMMAND_MODULES: tuple[str, ...] = ()
+_COMMAND_MODULES: tuple[str, ...] = ("osp", "sweep", "container", "cross_check")
 
 EXIT_OK, EXIT_COMPARE_FAILED, EXIT_BAD_INPUT, EXIT_RUN_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -47,6 +47,13 @@ def cmd_run(args) -> int:
         if path.suffix == ".ssp":
             from . import ssp
             path = ssp.load(path)
+        elif path.suffix == ".xml" or (path.is_dir() and (path / "OspSystemStructure.xml").is_file()):
+            from . import osp  # an OSP-IS configuration (OspSystemStructure.xml or its folder)
+            path = osp.load(path)
+        if args.output_visibility is not None:
+            from .scenario import load
+            path = (path if not isinstance(path, Path) else load(path)).model_copy(
+                update={"output_visibility": args.output_visibility})
         sim = simulation.Simulation(path, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging)
         if args.steering_step is not None:
             sim = postprocess.with_steering_step(sim, args.steering_step, args)
@@ -203,6 +210,9 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--scenarios", type=Path, default=root / "scenarios", help="where named scenarios are")
     run.add_argument("--steering-step", type=float, default=None,
                      help="override the scenario's steering step (s)")
+    run.add_argument("--output-visibility", choices=("communication_point", "after_step"), default=None,
+                     help="override when a slower component's outputs become visible: at its "
+                          "communication points (default; libcosim too) or as soon as it has stepped (ecos)")
     run.add_argument("--no-plots", action="store_true", help="do not draw PNGs")
     run.add_argument("--fmu-logging", action="store_true", help="instantiate FMUs with loggingOn")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")

@@ -39,15 +39,13 @@ archive into it: a fresh temporary folder is used.
 """
 from __future__ import annotations
 
-import argparse
 import json
-import math
 import shutil
 import sys as _sys
 import tempfile
 import uuid
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
@@ -71,7 +69,6 @@ class Exposed:
     component: str
     variable: object  # cosim.model_description.Variable
     start: object = None
-    also: list = field(default_factory=list)  # further (component, Variable) fed by an input
 
 
 def _exposure(spec: Exposure, default: list[str]) -> dict[str, str]:
@@ -136,7 +133,11 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
         settings[s.target.component, s.target.variable.name] = s
     free_inputs = [f"{name}.{v.name}" for name in sys.order for v in sys.interfaces[name].variables.values()
                    if v.causality == "input" and (name, v.name) not in fed]
-    logged = [f"{e.component}.{e.variable.name}" for e in sys.logged]
+    logged = [f"{e.component}.{e.variable.name}" for e in sys.logged
+              if e.variable.causality in ("output", "calculatedParameter")]
+    not_outputs = [e.label for e in sys.logged if e.variable.causality not in ("output", "calculatedParameter")]
+    if outputs is None and not_outputs:
+        skipped.append(f"logged variables that are not outputs: {', '.join(not_outputs)} (expose outputs only)")
     exposed: list[Exposed] = []
     names: dict[str, str] = {}
 
@@ -161,7 +162,6 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
         return True
 
     input_map = _exposure(inputs, free_inputs)
-    inputs_seen = set()
     for name, dotted in input_map.items():
         e = endpoint(dotted, "exposed input")
         if e is None:
@@ -179,7 +179,6 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
             continue
         s = settings.pop((component, var.name), None)
         exposed.append(Exposed(name, "input", component, var, s.value if s is not None else var.start))
-        inputs_seen.add((component, var.name))
     for (component, variable), s in list(settings.items()):
         var = s.target.variable
         dotted = f"{component}.{variable}"
@@ -204,20 +203,76 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
     return sys, exposed, skipped
 
 
+EXCHANGES = ("step_end", "feedthrough", "file")
+
+
+def _feeds_through(md, output: str) -> Optional[set]:
+    """Names of the inputs that ``output`` depends on directly (None: all, FMI 2.0 default)."""
+    unknown = next((u for u in md.outputs if u.variable.name == output), None)
+    if unknown is None or unknown.dependencies is None:
+        return None
+    return {v.name for v in unknown.dependencies}
+
+
+def exchange_order(scenario: Scenario, sys, descriptions: dict, exchange: str = "step_end") -> list:
+    """The links in the order the container runtime copies them after every internal step.
+
+    The runtime copies the connections one after the other (get from the source, set on
+    the target), so an output with direct feedthrough from an input that an earlier copy
+    just set already shows the new input. ``step_end`` (default) copies every connection
+    whose source feeds through from an input before the connection that sets that input:
+    each connection then carries its source's output as it was at the end of the step,
+    as this master's Jacobi and ecos do. ``feedthrough`` copies the other way round, so
+    that such an output is consistent with its inputs at the communication point (an
+    algebraic chain resolved in one sweep; no extra delay). ``file``: the scenario's order.
+    A loop through direct feedthrough that no order can satisfy is refused."""
+    links = list(sys.links)
+    if exchange == "file":
+        return links
+    before = {i: set() for i in range(len(links))}  # i -> indices that must come before i
+    for a, la in enumerate(links):
+        through = _feeds_through(descriptions[la.source.component], la.source.variable.name)
+        for b, lb in enumerate(links):
+            if lb.target.component != la.source.component or a == b:
+                continue
+            if through is None or lb.target.variable.name in through:
+                # la reads an output that depends on the input lb writes
+                if exchange == "step_end":
+                    before[b].add(a)
+                else:
+                    before[a].add(b)
+    ordered, done = [], set()
+    while len(ordered) < len(links):
+        ready = [i for i in range(len(links)) if i not in done and before[i] <= done]
+        if not ready:
+            stuck = [f"connections[{i}] ({scenario.connections[i].source} -> {scenario.connections[i].target})"
+                     for i in range(len(links)) if i not in done]
+            raise ContainerError(f"{scenario.source or scenario.name}: no '{exchange}' order of the container's "
+                                 f"connection copies exists: a loop through direct feedthrough among "
+                                 f"{', '.join(stuck)} (try exchange 'file')")
+        done.add(ready[0])
+        ordered.append(links[ready[0]])
+    return ordered
+
+
 def export(scenario: Scenario, fmus_folder, out, inputs: Exposure = None, outputs: Exposure = None,
-           parallel_do_step: bool = False) -> tuple[Path, list[str]]:
+           parallel_do_step: bool = False, exchange: str = "step_end") -> tuple[Path, list[str]]:
     """Write the container FMU ``out``; return it and the list of what was not exported.
 
     ``inputs``/``outputs``: the container's interface, a list of 'component.variable'
     (the container variable has that name) or a mapping name -> 'component.variable'.
     ``parallel_do_step``: step the components in parallel threads (off: pythonfmu FMUs
-    share one interpreter)."""
+    share one interpreter). ``exchange``: the order in which the runtime copies the
+    connections, see exchange_order."""
     import fmpy
     from fmpy.container_fmu.cli import create_container_fmu
     from fmpy.container_fmu.config import Component, Configuration, Connection
     from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription, ModelVariable,
                                         Unknown)
 
+    if exchange not in EXCHANGES:
+        raise ContainerError(f"{scenario.source or scenario.name}: exchange {exchange!r}: expected one of "
+                             f"{', '.join(EXCHANGES)}")
     sys, exposed, skipped = plan(scenario, fmus_folder, inputs, outputs)
     descriptions, components = {}, {}
     for name in sys.order:
@@ -256,7 +311,7 @@ def export(scenario: Scenario, fmus_folder, out, inputs: Exposure = None, output
         mappings[mv] = [(components[x.component], v)]
     connections = [Connection(components[l.source.component], [fmpy_var(l.source.component, l.source.variable)],
                               components[l.target.component], [fmpy_var(l.target.component, l.target.variable)])
-                   for l in sys.links]
+                   for l in exchange_order(scenario, sys, descriptions, exchange)]
     # ModelStructure: a container output depends directly on the container inputs that feed, in
     # the same component, an input its own output depends on (the container adds no feedthrough)
     by_var = {id(mv): x for mv, x in zip(variables[1:], exposed)}
@@ -345,13 +400,20 @@ def _signals(container_fmu, names):
     return md, list(names)
 
 
-def _experiment(md, stop_time, step):
+def _experiment(container_fmu, md, stop_time, step):
+    """(stop time, host step, number of steps), checked against the runtime's fixed step
+    (a host step that is not a whole number of them makes every doStep fail; ecos would
+    not even say so and go on returning the initial values)."""
     e = md.defaultExperiment
     stop = float(stop_time if stop_time is not None else e.stopTime)
     h = float(step if step is not None else e.stepSize)
+    fixed = float(read_configuration(container_fmu)["fixedStepSize"])
+    if not h > 0 or abs(h / fixed - round(h / fixed)) > 1e-9 * max(1.0, h / fixed) or round(h / fixed) < 1:
+        raise ValueError(f"{container_fmu}: host step {h} s is not a whole number of the container's "
+                         f"fixed internal step {fixed} s")
     ticks = round(stop / h)
-    if abs(ticks * h - stop) > 1e-9 * max(1.0, stop):
-        raise ValueError(f"stop time {stop} is not a whole number of steps of {h}")
+    if ticks < 1 or abs(ticks * h - stop) > 1e-9 * max(1.0, stop):
+        raise ValueError(f"{container_fmu}: stop time {stop} s is not a whole number of host steps of {h} s")
     return stop, h, ticks
 
 
@@ -363,7 +425,7 @@ def run_in_fmpy(container_fmu, stop_time: Optional[float] = None, step: Optional
     import fmpy
     import numpy as np
     md, names = _signals(container_fmu, outputs)
-    stop, h, _ = _experiment(md, stop_time, step)
+    stop, h, _ = _experiment(container_fmu, md, stop_time, step)
     result = fmpy.simulate_fmu(str(container_fmu), start_time=0.0, stop_time=stop, output_interval=h,
                                step_size=h, output=names, start_values=start_values or {}, validate=False)
     return {"time": np.asarray(result["time"], dtype=float),
@@ -377,7 +439,7 @@ def run_in_ecos(container_fmu, stop_time: Optional[float] = None, step: Optional
     import ecospy
     import numpy as np
     md, names = _signals(container_fmu, outputs)
-    stop, h, ticks = _experiment(md, stop_time, step)
+    stop, h, ticks = _experiment(container_fmu, md, stop_time, step)
     structure = ecospy.EcosSimulationStructure()
     structure.add_model("container", str(container_fmu), h)
     parameter_set = None
@@ -413,6 +475,24 @@ def run(container_fmu, engine: str = "fmpy", **options) -> dict:
     return ENGINES[engine](container_fmu, **options)
 
 
+def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, **export_options) -> dict:
+    """Export ``scenario`` as a container (to ``fmu``, default a temporary file) and run it
+    to its stop time at its base step in ``engine``: the container as one more engine
+    beside this master (same column names as the master's CSV for the default outputs)."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
+    work = None
+    if fmu is None:
+        work = Path(tempfile.mkdtemp(prefix="cosim_container_run_"))
+        fmu = work / f"{scenario.name}.fmu"
+    try:
+        export(scenario, fmus_folder, fmu, **export_options)
+        return run(fmu, engine, stop_time=scenario.stop_time, step=scenario.step)
+    finally:
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
+
+
 # ---------------------------------------------------------------------- CLI
 def _exposure_arg(items: Optional[list]) -> Exposure:
     if not items:
@@ -438,7 +518,8 @@ def cmd_export_container(args) -> int:
         fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
         out = args.out or Path(f"{scenario.name}_container.fmu")
         fmu, skipped = export(scenario, fmus, out, inputs=_exposure_arg(args.input),
-                              outputs=_exposure_arg(args.output), parallel_do_step=args.parallel)
+                              outputs=_exposure_arg(args.output), parallel_do_step=args.parallel,
+                              exchange=args.exchange)
     except ScenarioError as error:
         print(f"error: {error}", file=_sys.stderr)
         return EXIT_BAD_INPUT
@@ -460,6 +541,10 @@ def add_parser(sub, root: Path) -> None:
                    help="expose this input (repeat; default: every input no connection feeds)")
     p.add_argument("--output", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
                    help="expose this output (repeat; default: the scenario's logged variables)")
+    p.add_argument("--exchange", choices=EXCHANGES, default="step_end",
+                   help="order of the connection copies after each internal step: step_end (as this master "
+                        "and ecos: outputs as at the end of the step), feedthrough (outputs with direct "
+                        "feedthrough consistent with the inputs just copied), file (the scenario's order)")
     p.add_argument("--parallel", action="store_true", help="step the components in parallel threads "
                                                            "(parallelDoStep; not for pythonfmu FMUs)")
     p.set_defaults(func=cmd_export_container)

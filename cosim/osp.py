@@ -25,7 +25,10 @@ An exported folder holds:
   http://opensimulationplatform.com/LogConfig): the logged variables and decimation.
 
 Later events, conditional events, variants, metrics, renamed or unit-converted log
-columns and Gauss-Seidel have no OSP form: they are listed as not exported.
+columns and Gauss-Seidel have no OSP form: they are listed as not exported. So is
+output_visibility 'after_step' in a multi-rate scenario: libcosim passes a slower
+component's outputs on at its communication points only ('communication_point',
+measured to 5e-13 deg; ecos shows them right after its step, as 'after_step').
 """
 from __future__ import annotations
 
@@ -37,9 +40,7 @@ from typing import Optional
 from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
-from . import model_description, system as system_mod, units
-from .scenario import Scenario, ScenarioError, from_dict
-from .ssp import _value_text  # one spelling of typed values for SSP and OSP (xs:double, xs:boolean)
+# cosim's modules are imported where used (fmpy, pydantic): `nfad --help` stays light
 
 SYSTEM_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 MODEL_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.1"
@@ -72,6 +73,11 @@ for _prefix, _uri in (("", SYSTEM_NS),):
     ET.register_namespace(_prefix, _uri)
 
 
+def _error(message: str):
+    from .scenario import ScenarioError
+    return ScenarioError(message)
+
+
 def _s(tag: str) -> str:
     return f"{{{SYSTEM_NS}}}{tag}"
 
@@ -94,6 +100,7 @@ class Group:
 
 def quantity(var, definitions: dict) -> Optional[str]:
     """The OSP-IS group type for a Real variable's unit, or None."""
+    from . import units
     if var.type != "Real" or not var.unit:
         return None
     resolved = units.resolve(var.unit, definitions)
@@ -152,6 +159,7 @@ def groups(interface) -> list[Group]:
 
 
 def _model_description_xml(interface, model_groups: list[Group]) -> str:
+    from . import model_description, units
     root = ET.Element("OspModelDescription", {"xmlns": MODEL_NS, "version": "1.0"})
     used = sorted({g.unit for g in model_groups if g.unit})
     if used:
@@ -179,7 +187,7 @@ def _model_description_xml(interface, model_groups: list[Group]) -> str:
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
 
 
-def not_exported(scenario: Scenario, sys) -> list[str]:
+def not_exported(scenario, sys) -> list[str]:
     """What the OSP configuration cannot hold, each naming the scenario item at fault."""
     skipped = []
     for i, event in enumerate(scenario.events):
@@ -192,10 +200,10 @@ def not_exported(scenario: Scenario, sys) -> list[str]:
         skipped.append(f"variants ({', '.join(v.label for v in scenario.variants)}): export one case "
                        f"(--variant, Scenario.with_variant)")
     slow = [f"{n} ({m * scenario.step:g} s)" for n, m in sys.multiples.items() if m > 1]
-    if slow and scenario.output_visibility != "after_step":
-        skipped.append(f"output_visibility 'communication_point' for {', '.join(slow)}: libcosim shows a "
-                       f"slower component's outputs as soon as it has stepped; set output_visibility = "
-                       f"'after_step' to match")
+    if slow and scenario.output_visibility != "communication_point":
+        skipped.append(f"output_visibility {scenario.output_visibility!r} for {', '.join(slow)}: libcosim "
+                       f"passes a slower component's outputs on at its communication points only (measured: "
+                       f"as output_visibility 'communication_point'; ecos differs); set that to match")
     if scenario.algorithm != "jacobi":
         skipped.append(f"algorithm {scenario.algorithm!r}: OSP fixedStep is Jacobi (every component steps "
                        f"from the same exchanged values)")
@@ -230,10 +238,12 @@ def _copy_fmus(sys, folder: Path) -> dict:
     return where
 
 
-def export(scenario: Scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
+def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
     """Write the OSP configuration of ``scenario`` into ``folder``; return the path of its
     OspSystemStructure.xml and the list of what could not be exported. Raises
     ScenarioError (naming the component and variable) for values OSP-IS cannot hold."""
+    from . import system as system_mod
+    from .ssp import _value_text  # one spelling of typed values for SSP and OSP (xs:double, xs:boolean)
     sys = system_mod.build(scenario, fmus_folder)
     skipped = not_exported(scenario, sys)
     settings: dict = {}
@@ -241,7 +251,7 @@ def export(scenario: Scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
             [x for tick, group in sys.events if tick == 0 for x in group]:
         var = s.target.variable
         if var.type not in ("Real", "Integer", "Boolean", "String"):
-            raise ScenarioError(f"{scenario.source or scenario.name}: {s.target.label} is {var.type}: an OSP-IS "
+            raise _error(f"{scenario.source or scenario.name}: {s.target.label} is {var.type}: an OSP-IS "
                                 f"InitialValue is Real, Integer, Boolean or String")
         settings.setdefault(s.target.component, {})[var.name] = (var.type, s.value)
     folder = Path(folder)
@@ -338,7 +348,7 @@ def _connections(sys, model_groups: dict):
     return grouped, plain, transformed
 
 
-def _log_config(scenario: Scenario) -> str:
+def _log_config(scenario) -> str:
     root = ET.Element("simulators", {"xmlns": LOG_NS, "timeStampedFileNames": "false"})
     per_component: dict = {}
     for _, dotted, _ in scenario.logging.columns():
@@ -372,7 +382,7 @@ def _number(text, where: str) -> float:
     try:
         return float(text)
     except (TypeError, ValueError):
-        raise ScenarioError(f"{where}: expected a number, got {text!r}") from None
+        raise _error(f"{where}: expected a number, got {text!r}") from None
 
 
 def _source_path(source: str, base: Path, where: str) -> Path:
@@ -381,7 +391,7 @@ def _source_path(source: str, base: Path, where: str) -> Path:
         text = unquote(parsed.path) if parsed.scheme == "file" else source
         path = Path(text)
         return path if path.is_absolute() else (base / path).resolve()
-    raise ScenarioError(f"{where}: source {source!r}: only local FMU files can run here (not {parsed.scheme}://)")
+    raise _error(f"{where}: source {source!r}: only local FMU files can run here (not {parsed.scheme}://)")
 
 
 def _read_groups(path: Path) -> dict:
@@ -390,7 +400,7 @@ def _read_groups(path: Path) -> dict:
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as error:
-        raise ScenarioError(f"{path}: not XML: {error}") from None
+        raise _error(f"{path}: not XML: {error}") from None
     found: dict = {}
 
     def visit(element):
@@ -411,15 +421,15 @@ def _expand(a: str, ga: str, b: str, gb: str, emds: dict, where: str) -> list:
     (nested groups by position, then variables by position)."""
     for simulator, name in ((a, ga), (b, gb)):
         if simulator not in emds:
-            raise ScenarioError(f"{where}: simulator {simulator!r} has no OspModelDescription "
+            raise _error(f"{where}: simulator {simulator!r} has no OspModelDescription "
                                 f"(<modelName>_OspModelDescription.xml beside its FMU or the configuration)")
         if name not in emds[simulator]:
-            raise ScenarioError(f"{where}: simulator {simulator!r} has no variable group {name!r} "
+            raise _error(f"{where}: simulator {simulator!r} has no variable group {name!r} "
                                 f"(groups: {', '.join(sorted(emds[simulator])) or 'none'})")
     va, na = emds[a][ga]
     vb, nb = emds[b][gb]
     if len(va) != len(vb) or len(na) != len(nb):
-        raise ScenarioError(f"{where}: groups {a}:{ga} ({len(va)} variables, {len(na)} groups) and {b}:{gb} "
+        raise _error(f"{where}: groups {a}:{ga} ({len(va)} variables, {len(na)} groups) and {b}:{gb} "
                             f"({len(vb)} variables, {len(nb)} groups) differ in size")
     pairs = []
     for x, y in zip(na, nb):
@@ -427,7 +437,7 @@ def _expand(a: str, ga: str, b: str, gb: str, emds: dict, where: str) -> list:
     return pairs + [((a, x), (b, y)) for x, y in zip(va, vb)]
 
 
-def load(path, stop_time: Optional[float] = None) -> Scenario:
+def load(path, stop_time: Optional[float] = None):
     """A Scenario from an OspSystemStructure.xml (or a folder holding one) of FMI 2.0
     co-simulation FMUs.
 
@@ -439,37 +449,42 @@ def load(path, stop_time: Optional[float] = None) -> Scenario:
     functions (which must match the conversion the master derives from the units: this
     master converts by units only). Refused, naming the element: Sum and VectorSum
     functions, SignalGroupConnection, the ecco algorithm. Logged: LogConfig.xml's
-    variables if the folder has one, else every output; multi-rate semantics are OSP's
-    (output_visibility 'after_step')."""
+    variables if the folder has one, else every output. Multi-rate semantics are
+    libcosim's: a slower simulator's outputs are passed on at its communication points
+    (output_visibility 'communication_point'; libcosim's fixed_step_algorithm transfers a
+    connection when the step counter is a multiple of both ends' decimation factors)."""
+    from . import model_description, system as system_mod
+    from .scenario import from_dict
     path = Path(path)
     structure = path / STRUCTURE_FILE if path.is_dir() else path
     where = str(structure)
     if not structure.is_file():
-        raise ScenarioError(f"{where}: no such OSP configuration")
+        raise _error(f"{where}: no such OSP configuration")
     try:
         root = ET.parse(structure).getroot()
     except ET.ParseError as error:
-        raise ScenarioError(f"{where}: not XML: {error}") from None
+        raise _error(f"{where}: not XML: {error}") from None
     if root.tag != _s("OspSystemStructure"):
-        raise ScenarioError(f"{where}: the root is {root.tag!r}, not OspSystemStructure in namespace {SYSTEM_NS}")
+        raise _error(f"{where}: the root is {root.tag!r}, not OspSystemStructure in namespace {SYSTEM_NS}")
     if root.get("version") != "0.1":
-        raise ScenarioError(f"{where}: OspSystemStructure version {root.get('version')!r}; OSP-IS 0.1 is read")
+        raise _error(f"{where}: OspSystemStructure version {root.get('version')!r}; OSP-IS 0.1 is read")
     base = structure.parent.resolve()
     algorithm = (_child(root, "Algorithm").text or "").strip() if _child(root, "Algorithm") is not None else "fixedStep"
     if algorithm != "fixedStep":
-        raise ScenarioError(f"{where}: Algorithm {algorithm!r}: this master runs fixedStep only")
+        raise _error(f"{where}: Algorithm {algorithm!r}: this master runs fixedStep only")
     start = _number(_child(root, "StartTime").text, f"{where}: StartTime") if _child(root, "StartTime") is not None else 0.0
     end = _child(root, "EndTime")
     if stop_time is None:
         if end is None:
-            raise ScenarioError(f"{where}: no EndTime (OSP-IS 0.1 has none; libcosim's 0.1.1 schema does): "
+            raise _error(f"{where}: no EndTime (OSP-IS 0.1 has none; libcosim's 0.1.1 schema does): "
                                 f"give the stop time")
         stop_time = _number(end.text, f"{where}: EndTime")
     step = _number(_child(root, "BaseStepSize").text, f"{where}: BaseStepSize") \
         if _child(root, "BaseStepSize") is not None else 0.1
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", base.name.removesuffix("_osp"))[:100] or "osp"
     data = {"name": name if name not in (".", "..") else "osp", "start_time": start, "stop_time": stop_time,
-            "step": step, "output_visibility": "after_step", "components": {}, "connections": [],
+            "step": step, "output_visibility": "communication_point",  # libcosim's multi-rate semantics
+            "components": {}, "connections": [],
             "logging": {"variables": []}}
     interfaces, emds, order = {}, {}, []
     simulators = _child(root, "Simulators")
@@ -480,7 +495,7 @@ def load(path, stop_time: Optional[float] = None) -> Scenario:
         try:
             interface = model_description.read(fmu)
         except model_description.FmuError as error:
-            raise ScenarioError(f"{at}: {error}") from None
+            raise _error(f"{at}: {error}") from None
         interfaces[component] = interface
         order.append(component)
         entry = {"fmu": str(fmu), "parameters": {}}
@@ -494,7 +509,7 @@ def load(path, stop_time: Optional[float] = None) -> Scenario:
                 value = {"Real": float, "Integer": int, "Boolean": lambda v: v.strip() in ("true", "1"),
                          "String": str}[kind](text)
             except (KeyError, ValueError):
-                raise ScenarioError(f"{at}: InitialValue {initial.get('variable')!r}: {kind} {text!r} "
+                raise _error(f"{at}: InitialValue {initial.get('variable')!r}: {kind} {text!r} "
                                     f"is not a Real, Integer, Boolean or String value") from None
             entry["parameters"][initial.get("variable")] = value
         data["components"][component] = entry
@@ -507,11 +522,11 @@ def load(path, stop_time: Optional[float] = None) -> Scenario:
 
     def variable(simulator: str, name: str, at: str):
         if simulator not in interfaces:
-            raise ScenarioError(f"{at}: no simulator {simulator!r} (simulators: {', '.join(order)})")
+            raise _error(f"{at}: no simulator {simulator!r} (simulators: {', '.join(order)})")
         try:
             return interfaces[simulator].variable(name, simulator)
         except KeyError as error:
-            raise ScenarioError(f"{at}: {error.args[0]}") from None
+            raise _error(f"{at}: {error.args[0]}") from None
 
     def connect(a, b, at: str):
         va, vb = variable(*a, at), variable(*b, at)
@@ -533,14 +548,14 @@ def load(path, stop_time: Optional[float] = None) -> Scenario:
             for x, y in _expand(a, ga, b, gb, emds, at):
                 connect(x, y, at)
         elif kind == "SignalGroupConnection":
-            raise ScenarioError(f"{at}: signal groups (VectorSum functions) are not supported by this master")
+            raise _error(f"{at}: signal groups (VectorSum functions) are not supported by this master")
     transforms = []
     functions = _child(root, "Functions")
     for function in (functions if functions is not None else []):
         kind, fname = _local(function.tag), function.get("name")
         at = f"{where}: Functions/{kind} {fname!r}"
         if kind != "LinearTransformation":
-            raise ScenarioError(f"{at}: only LinearTransformation functions are supported by this master")
+            raise _error(f"{at}: only LinearTransformation functions are supported by this master")
         signal_ends = {}
         for element in connections:
             if _local(element.tag) != "SignalConnection":
@@ -549,7 +564,7 @@ def load(path, stop_time: Optional[float] = None) -> Scenario:
             if signal is not None and var is not None and signal.get("function") == fname:
                 signal_ends[signal.get("name")] = (var.get("simulator"), var.get("name"))
         if set(signal_ends) != {"in", "out"}:
-            raise ScenarioError(f"{at}: needs a SignalConnection to 'in' and one from 'out' "
+            raise _error(f"{at}: needs a SignalConnection to 'in' and one from 'out' "
                                 f"(found {sorted(signal_ends)})")
         variable(*signal_ends["in"], at), variable(*signal_ends["out"], at)
         source, target = ".".join(signal_ends["in"]), ".".join(signal_ends["out"])
@@ -564,13 +579,13 @@ def load(path, stop_time: Optional[float] = None) -> Scenario:
     for source, target, factor, offset, at in transforms:
         convert = derived[source, target]
         if abs(convert.factor - factor) > 1e-12 * abs(factor) or abs(convert.offset - offset) > 1e-12:
-            raise ScenarioError(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
+            raise _error(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
                                 f"conversion of the variables' units ({convert.factor}, {convert.offset}); "
                                 f"this master converts by units only")
     functional = {(s, t) for s, t, *_ in transforms}
     for (source, target), convert in derived.items():
         if (source, target) not in functional and not convert.identity:
-            raise ScenarioError(f"{where}: connection {source} -> {target} joins different units without a "
+            raise _error(f"{where}: connection {source} -> {target} joins different units without a "
                                 f"LinearTransformation: libcosim copies the value unconverted, this master would "
                                 f"convert it (factor {convert.factor:g}, offset {convert.offset:g}); refused")
     return scenario
@@ -582,7 +597,7 @@ def _logged(base: Path, interfaces: dict, order: list) -> list:
         try:
             root = ET.parse(log).getroot()
         except ET.ParseError as error:
-            raise ScenarioError(f"{log}: not XML: {error}") from None
+            raise _error(f"{log}: not XML: {error}") from None
         names = []
         for simulator in _children(root, "simulator"):
             for var in _children(simulator, "variable"):
@@ -596,7 +611,7 @@ def _logged(base: Path, interfaces: dict, order: list) -> list:
 
 def cmd_export_osp(args) -> int:
     import sys as _sys
-    from .scenario import load as load_scenario
+    from .scenario import ScenarioError, load as load_scenario
     try:
         scenario = load_scenario(_scenario_file(args.scenario, args.scenarios))
         if args.variant is not None:

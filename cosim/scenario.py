@@ -240,7 +240,7 @@ class Scenario(_Strict):
     start_time: float = 0.0
     algorithm: Literal["jacobi", "gauss_seidel"] = "jacobi"
     # when a component with a longer step shows its new outputs: at its communication
-    # point (default), or as soon as it has stepped, as OSP's libcosim and ecos do
+    # point (default; OSP's libcosim too), or as soon as it has stepped (ecos)
     output_visibility: Literal["communication_point", "after_step"] = "communication_point"
     order: list[str] = []
     steering: Optional[Steering] = None

@@ -6,7 +6,8 @@ parameter set per component (``resources/<component>.ssv``, all named ``initial`
 the parameters, the steering step and the t0 events), connections with a
 ``ssc:LinearTransformation`` where units are converted, and the OSP annotations
 ``FixedStepAlgorithm`` (base step) and ``StepSizeHint`` (each component's step), so
-that multi-rate survives. Events after t0, logging and metrics have no SSP form and
+that multi-rate survives (when a slower component's outputs become visible is the
+engine's choice: docs/engines.md). Events after t0, logging and metrics have no SSP form and
 are not exported (the export says so).
 """
 from __future__ import annotations
@@ -54,9 +55,6 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
         skipped.append("conditional events")
     if scenario.variants:
         skipped.append("variants (export one case with Scenario.with_variant)")
-    if any(m > 1 for m in sys.multiples.values()) and scenario.output_visibility != "after_step":
-        skipped.append("output_visibility 'communication_point' (OSP engines show a slower component's "
-                       "outputs as soon as it has stepped: set output_visibility = 'after_step' to match)")
     if scenario.algorithm != "jacobi":
         skipped.append(f"algorithm {scenario.algorithm!r} (OSP FixedStepAlgorithm is Jacobi-like)")
     root = ET.Element(_q("ssd", "SystemStructureDescription"), {"version": "1.0", "name": scenario.name})
@@ -133,14 +131,16 @@ def _number(text: str):
     return float(text)
 
 
-def load(archive, work_dir=None) -> Scenario:
+def load(archive, work_dir=None, output_visibility: str = "communication_point") -> Scenario:
     """A Scenario from an SSP 1.0 archive (or folder) of FMI 2.0 co-simulation FMUs.
 
     Supported: components with FMU sources, connections (a LinearTransformation must
     match the unit conversion that the master derives from the connectors' units),
     parameter bindings (.ssv files or inline values, ssv Real/Integer/Boolean/String),
-    OSP FixedStepAlgorithm and StepSizeHint, with OSP's multi-rate semantics
-    (output_visibility 'after_step'). Every output is logged."""
+    OSP FixedStepAlgorithm and StepSizeHint. Every output is logged. SSP does not say
+    when a slower component's outputs become visible; engines differ (libcosim: at its
+    communication points, like this master's default; ecos: as soon as it has
+    stepped): ``output_visibility`` chooses (docs/engines.md)."""
     archive = Path(archive)
     where = str(archive)
     if not archive.exists():
@@ -174,7 +174,7 @@ def load(archive, work_dir=None) -> Scenario:
         raise ScenarioError(f"{where}: DefaultExperiment has no OSP FixedStepAlgorithm (base step)")
     step = _number(base.get("baseStepSize"))
     data = {"name": root.get("name") or archive.stem, "description": system.get("description", ""),
-            "output_visibility": "after_step",  # SSPs come from the OSP world: its multi-rate semantics
+            "output_visibility": output_visibility,
             "start_time": _number(experiment.get("startTime", "0")),
             "stop_time": _number(experiment.get("stopTime")), "step": step, "components": {},
             "connections": [], "logging": {"variables": []}}

@@ -28,7 +28,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from cosim import model_description, osp, scenario as scenario_mod, simulation, ssp, system  # noqa: E402
+from cosim import osp, scenario as scenario_mod, simulation, ssp, system  # noqa: E402
 from cosim.postprocess import read_csv  # noqa: E402
 
 
@@ -145,10 +145,26 @@ def run_libcosim_ssp(scenario, fmus, work: Path) -> dict:
     return _libcosim_samples(CosimExecution.from_ssp_file(str(archive)), scenario, fmus)
 
 
+# ------------------------------------------------------------------ container FMU
+
+def run_container_fmpy(scenario, fmus, work: Path) -> dict:
+    """The loop as one container FMU (cosim.container, fmpy's container runtime), run by fmpy."""
+    from cosim import container
+    return container.run_scenario(scenario, fmus, engine="fmpy", fmu=work / f"{scenario.name}_container.fmu")
+
+
+def run_container_ecos(scenario, fmus, work: Path) -> dict:
+    """The same container FMU run by ecos."""
+    from cosim import container
+    return container.run_scenario(scenario, fmus, engine="ecos", fmu=work / f"{scenario.name}_container.fmu")
+
+
 ENGINES: dict[str, Callable] = {
     "ecos (SSP)": run_ecos_ssp,
     "libcosim (OSP)": run_libcosim_osp,
     "libcosim (SSP)": run_libcosim_ssp,
+    "container in fmpy": run_container_fmpy,
+    "container in ecos": run_container_ecos,
 }
 
 

@@ -82,6 +82,7 @@ class _SlaveMethods:
         self._spec_by_name = {s.name: s for s in self.specs}
         self._phase = "instantiated"  # -> "initialization" -> "stepping" | "failed"
         self._start_time = 0.0
+        self._initial_outputs = False
         self._warned = set()
         self._inputs_changed = False
         self._step_warning = getattr(self.model, "step_warning", None)
@@ -165,13 +166,29 @@ class _SlaveMethods:
     # ------------------------------------------------------------------ FMI calls
     def setup_experiment(self, start_time=0.0, stop_time=None, tolerance=None):
         self._start_time = float(start_time)
+        self._initial_outputs = False
 
     def enter_initialization_mode(self):
         self._phase = "initialization"
+        self._initial_outputs = False  # outputs not yet computed for the current values
+
+    def _compute_initial_outputs(self):
+        """FMI 2.0 (3.2.3, 4.2.4): in initialization mode a host may read the outputs
+        (InitialUnknowns, initial = calculated) and gets them computed from the current
+        parameters and inputs. Computed on the first read, again after any set. If the
+        values do not initialize the model, the start values stay and the error is
+        reported by fmi2ExitInitializationMode."""
+        try:
+            self.model.initialize(self._start_time)
+            self._initial_outputs = True
+        except Exception:  # noqa: BLE001 - reported at exit_initialization_mode
+            pass
 
     def exit_initialization_mode(self):
         def initialize():
-            self.model.initialize(self._start_time)
+            if not self._initial_outputs:
+                self.model.initialize(self._start_time)
+            self._initial_outputs = False
             self._phase = "stepping"
             for warning in getattr(self.model, "warnings", lambda: [])():
                 self.log_warning(f"{self.instance_name}: {warning}")
@@ -211,6 +228,8 @@ class _SlaveMethods:
     # One Python call per FMI call; a wrong value reference or type is logged as an error
     # (pythonfmu's own methods raise, and an exception here would become fmi2Fatal).
     def _get(self, kind, vrs):
+        if self._phase == "initialization" and not self._initial_outputs:
+            self._compute_initial_outputs()
         specs, model, cast = self._by_vr[kind], self.model, _CAST[kind]
         try:
             return [cast(getattr(model, specs[vr].name)) for vr in vrs]
@@ -235,6 +254,8 @@ class _SlaveMethods:
         return self._get("string", vrs)
 
     def _put(self, kind, vrs, values):
+        if self._phase == "initialization":
+            self._initial_outputs = False
         specs = self._by_vr[kind]
         for vr, value in zip(vrs, values):
             spec = specs.get(vr)

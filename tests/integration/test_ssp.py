@@ -49,7 +49,7 @@ def test_unit_conversions_and_step_hints_survive(fmus, tmp_path):
     data["stop_time"] = STOP
     data["components"]["autopilot"]["step"] = 0.5
     data["steering"]["step"] = 0.0  # the autopilot acts at each of its own steps
-    data["output_visibility"] = "after_step"  # OSP engines' multi-rate semantics
+    data["output_visibility"] = "after_step"  # ecos's multi-rate semantics (libcosim's is the default)
     case = scenario_mod.from_dict(data, "swap C ship", sc.source)
     archive, skipped = ssp.export(case, fmus, tmp_path / "swap.ssp")
     assert skipped == []
