@@ -170,21 +170,40 @@ def run_in_subprocess(spec: dict) -> dict:
         row = json.loads(row_file.read_text())
         row["case_process_s"] = time.perf_counter() - started
         return row
-    row = base_row(spec)
-    row["worker"] = f"{socket.gethostname()}:{os.getpid()} (subprocess)"
     if code is None:
-        row["error"] = f"the case process did not finish within {timeout:g} s + 30 s and was killed"
+        error = f"the case process did not finish within {timeout:g} s + 30 s and was killed"
     elif code < 0:
         try:
             name = signal.Signals(-code).name
         except ValueError:
             name = f"signal {-code}"
-        row["error"] = f"the case process was killed by {name} (a crash in an FMU?)"
+        error = f"the case process was killed by {name} (a crash in an FMU?)"
     else:
         tail = " | ".join(stderr.strip().splitlines()[-3:])
-        row["error"] = f"the case process exited with code {code} without a result: {tail}"
-    row.update(partial_progress(row["csv"]))
+        error = f"the case process exited with code {code} without a result: {tail}"
+    row = died_row(spec, error)
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()} (subprocess)"
     row["wall_time_s"] = time.perf_counter() - started
+    _write_row(spec, row)
+    return row
+
+
+def died_row(spec: dict, error: str) -> dict:
+    """The row of a case whose process died, with how far its CSV got; its metadata
+    (left with status 'running') is set to 'failed' with the error."""
+    row = base_row(spec)
+    row["error"] = error
+    row.update(partial_progress(row["csv"]))
+    try:
+        path = Path(row["metadata"])
+        metadata = json.loads(path.read_text())
+        if metadata.get("status") == "running":
+            metadata.update(status="failed", error=error)
+            if "time_reached_s" in row:
+                metadata["time_reached"] = row["time_reached_s"]
+            path.write_text(json.dumps(metadata, indent=2) + "\n")
+    except (OSError, ValueError):
+        pass
     _write_row(spec, row)
     return row
 

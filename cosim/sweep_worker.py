@@ -1,0 +1,33 @@
+"""What the sweep installs on the Dask workers (imports distributed, so it is kept out
+of :mod:`cosim.sweep_case`, which case subprocesses import)."""
+from __future__ import annotations
+
+from distributed.diagnostics.plugin import WorkerPlugin
+
+# imported once per worker process when it starts (or restarts), not by its first case
+PRELOAD = ("cosim.simulation", "cosim.postprocess", "cosim.sweep_case")
+
+
+class CaseWorker(WorkerPlugin):
+    """Prepares a worker process for sweep cases, also a worker the nanny restarts
+    after a crash: imports the master's modules (the process start-up cost is then part
+    of the cluster start-up, not of the first case), and on the LocalCluster the sweep
+    starts, ignores SIGINT. Ctrl-C in the terminal reaches the whole process group; the
+    sweep's own process handles it (it stops the cases through the stop file and closes
+    the cluster), so a worker must not die of it in the middle of an FMU call. (The
+    LocalCluster is also started with SIGINT ignored, which its first worker processes
+    inherit.)"""
+
+    name = "nfad-sweep-case-worker"
+
+    def __init__(self, ignore_sigint: bool = False):
+        self.ignore_sigint = ignore_sigint
+
+    def setup(self, worker):
+        import importlib
+        import signal
+        import threading
+        if self.ignore_sigint and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for module in PRELOAD:
+            importlib.import_module(module)
