@@ -1,7 +1,8 @@
 """``nfad``: run scenarios, list them, inspect FMUs, compare results.
 
 Exit codes: 0 success; 1 a comparison failed; 2 bad input (scenario, FMU, arguments);
-3 the run stopped on an FMU error (partial results are written); 130 interrupted.
+3 the run stopped on an FMU error (partial results are written); 130 interrupted;
+141 the output pipe was closed (e.g. `nfad list | head`).
 """
 from __future__ import annotations
 
@@ -249,7 +250,12 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(message)s")
-    return args.func(args)
+    try:
+        return args.func(args)
+    except BrokenPipeError:  # e.g. `nfad list | head`: the reader left; no traceback
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + 13  # as a shell reports SIGPIPE
 
 
 if __name__ == "__main__":

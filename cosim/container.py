@@ -49,8 +49,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
-from . import system as system_mod
-from .scenario import Scenario, ScenarioError
+from typing import TYPE_CHECKING
+
+from .errors import ScenarioError
+
+if TYPE_CHECKING:  # the heavy modules (pydantic, fmpy) are imported where they are used
+    from .scenario import Scenario
 
 CONTAINER_JSON = "resources/container.json"
 _RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32"}  # FMI 2 names -> the runtime's names
@@ -95,6 +99,7 @@ def _start_text(vtype: str, value) -> Optional[str]:
 
 def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None):
     """Check that ``scenario`` fits a container; return (system, [Exposed], skipped)."""
+    from . import system as system_mod
     sys = system_mod.build(scenario, fmus_folder)
     source = str(scenario.source or scenario.name)
     problems, skipped = [], []

@@ -53,8 +53,7 @@ from typing import Any, Literal, Optional, Union
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 
-class ScenarioError(ValueError):
-    """A scenario that cannot be run; the message names the file and the key."""
+from .errors import ScenarioError  # noqa: E402,F401 - defined there, raised and re-exported here
 
 
 class _Strict(BaseModel):
