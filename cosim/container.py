@@ -21,9 +21,12 @@ step: all components step from t (in component order, or in parallel threads wit
 ``parallel_do_step``), then every connection is copied (get from the source, set on the
 target): Jacobi, each connection delayed by one internal step, as this master's default.
 Initialization: the connections are copied once while all components are still in
-initialization mode, then all leave it; outputs that an FMU computes only when it
-leaves initialization mode (ours: the autopilot's first order) reach their targets one
-internal step later than in this master (see docs/container-and-cross-check.md).
+initialization mode, then all leave it. Our FMUs compute their outputs when read there
+(FMI 2.0, InitialUnknowns), so the container equals this master to 1e-12; an FMU that
+computes them only when it leaves initialization mode would have its first outputs
+reach their targets one internal step later (docs/container-and-cross-check.md).
+Different FMUs with the same file name are copied as ``<component>.fmu`` first (the
+runtime unpacks each into ``resources/<file stem>``).
 
 What it cannot express, refused here with the connection or component named: unit
 conversions on connections (values are copied unchanged), multi-rate (one step for all),
@@ -269,19 +272,49 @@ def export(scenario: Scenario, fmus_folder, out, inputs: Exposure = None, output
     ``parallel_do_step``: step the components in parallel threads (off: pythonfmu FMUs
     share one interpreter). ``exchange``: the order in which the runtime copies the
     connections, see exchange_order."""
+    if exchange not in EXCHANGES:
+        raise ContainerError(f"{scenario.source or scenario.name}: exchange {exchange!r}: expected one of "
+                             f"{', '.join(EXCHANGES)}")
+    sys, exposed, skipped = plan(scenario, fmus_folder, inputs, outputs)
+    out = Path(out)
+    if any(out.resolve() == Path(sys.interfaces[n].path).resolve() for n in sys.order):
+        raise ContainerError(f"{out}: is the FMU of a component; write the container elsewhere")
+    work = Path(tempfile.mkdtemp(prefix="cosim_container_"))
+    try:
+        return _build(scenario, sys, exposed, skipped, out, work, parallel_do_step, exchange)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _placed(sys, work: Path) -> dict:
+    """component -> the FMU file the container gets. The runtime unpacks each FMU into
+    resources/<file stem>: different FMUs with the same file name are copied as
+    <component>.fmu first (one FMU used by several components stays one file)."""
+    paths = {n: Path(sys.interfaces[n].path).resolve() for n in sys.order}
+    by_stem: dict = {}
+    for path in paths.values():
+        by_stem.setdefault(path.stem, set()).add(path)
+    placed = {}
+    for name, path in paths.items():
+        if len(by_stem[path.stem]) > 1:
+            placed[name] = work / "fmus" / f"{name}.fmu"
+            placed[name].parent.mkdir(exist_ok=True)
+            shutil.copyfile(path, placed[name])
+        else:
+            placed[name] = path
+    return placed
+
+
+def _build(scenario, sys, exposed, skipped, out: Path, work: Path, parallel_do_step: bool, exchange: str):
     import fmpy
     from fmpy.container_fmu.cli import create_container_fmu
     from fmpy.container_fmu.config import Component, Configuration, Connection
     from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription, ModelVariable,
                                         Unknown)
-
-    if exchange not in EXCHANGES:
-        raise ContainerError(f"{scenario.source or scenario.name}: exchange {exchange!r}: expected one of "
-                             f"{', '.join(EXCHANGES)}")
-    sys, exposed, skipped = plan(scenario, fmus_folder, inputs, outputs)
     descriptions, components = {}, {}
+    placed = _placed(sys, work)
     for name in sys.order:
-        path = sys.interfaces[name].path
+        path = placed[name]
         descriptions[name] = md = fmpy.read_model_description(str(path))
         components[name] = Component(name=name, filename=path, modelDescription=md)
 
@@ -354,17 +387,12 @@ def export(scenario: Scenario, fmus_folder, out, inputs: Exposure = None, output
     config = Configuration(parallelDoStep=parallel_do_step, modelDescription=md,
                            components=[components[n] for n in sys.order], connections=connections,
                            variableMappings=mappings)
-    out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix="cosim_container_"))
-    try:
-        raw = work / "raw.fmu"
-        unzipdir = work / "unzipped"
-        unzipdir.mkdir()
-        create_container_fmu(config, unzipdir, raw)  # deletes and re-creates unzipdir
-        _repack(raw, out)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+    raw = work / "raw.fmu"
+    unzipdir = work / "unzipped"
+    unzipdir.mkdir()
+    create_container_fmu(config, unzipdir, raw)  # deletes and re-creates unzipdir
+    _repack(raw, out)
     return out, skipped
 
 
@@ -527,6 +555,9 @@ def cmd_export_container(args) -> int:
                               exchange=args.exchange)
     except ScenarioError as error:
         print(f"error: {error}", file=_sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as error:  # e.g. an --out that cannot be written
+        print(f"error: {error.filename or ''}: {error.strerror or error}", file=_sys.stderr)
         return EXIT_BAD_INPUT
     print(f"wrote {fmu}")
     for item in skipped:

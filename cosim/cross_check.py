@@ -117,8 +117,15 @@ def _tool(md) -> tuple[str, str]:
     name, _, version = text.rpartition(" ")
     if not name:
         name, version = text, "unknown"
-    clean = lambda s: "".join(c if c.isalnum() or c in "._-" else "_" for c in s) or "unknown"
-    return clean(name), clean(version)
+    return _folder_name(name, "generationTool"), _folder_name(version, "generationTool")
+
+
+def _folder_name(text: str, what: str) -> str:
+    """``text`` as one safe path part (letters, digits, '.', '_', '-'; never '.' or '..')."""
+    clean = "".join(c if c.isalnum() or c in "._-" else "_" for c in text) or "unknown"
+    if clean.strip(".") == "":
+        raise ValueError(f"{what} {text!r} cannot name a folder")
+    return clean
 
 
 def _input_table(case: Case):
@@ -211,7 +218,11 @@ def export(fmus_folder, out, models: Optional[list[str]] = None, tool: Optional[
         if missing:
             raise ValueError(f"{fmu}: no output {', '.join(missing)} for the reference")
         name, version = _tool(md)
-        folder = out / "fmus" / FMI_VERSION / FMI_TYPE / PLATFORM / (tool or name) / (tool_version or version) / model
+        tool_id = _folder_name(tool, "--tool") if tool is not None else name
+        tool_v = _folder_name(tool_version, "--tool-version") if tool_version is not None else version
+        folder = out / "fmus" / FMI_VERSION / FMI_TYPE / PLATFORM / tool_id / tool_v / model
+        if not folder.resolve().is_relative_to(out.resolve()):
+            raise ValueError(f"{folder}: outside --out {out}")
         if folder.exists():
             shutil.rmtree(folder)
         folder.mkdir(parents=True)
@@ -224,7 +235,7 @@ def export(fmus_folder, out, models: Optional[list[str]] = None, tool: Optional[
         (folder / f"{model}_ref.opt").write_text(
             f"StartTime, {START!r}\nStopTime, {STOP!r}\nStepSize, {STEP!r}\nRelTol, {REL_TOL!r}\n"
             f"OutputIntervalLength, {REF_EVERY * STEP!r}\n")
-        (folder / "README.md").write_text(_readme(case, md, tool or name, tool_version or version))
+        (folder / "README.md").write_text(_readme(case, md, tool_id, tool_v))
         written.append(folder)
     return written
 
@@ -250,6 +261,9 @@ def cmd_export_cross_check(args) -> int:
     print(f"fmpy.cross_check.validate_vendor_repo: {len(problems)} problems in {count} FMUs")
     for problem in problems:
         print(f"  {problem}", file=_sys.stderr)
+    if count < len(folders):
+        print(f"error: the validator found {count} of the {len(folders)} FMUs written", file=_sys.stderr)
+        return EXIT_BAD_INPUT
     return EXIT_BAD_INPUT if problems else EXIT_OK
 
 

@@ -69,7 +69,8 @@ def _callbacks():
 
 
 class Instance:
-    """One FMU instance. ``state``: instantiated, initializing, stepping, error, fatal, closed."""
+    """One FMU instance. ``state``: new, instantiated, initializing, stepping, discarded
+    (a doStep returned Discard), error, fatal, closed."""
 
     def __init__(self, name: str, interface: FmuInterface, work_dir: Path, logging_on: bool = False):
         self.name = name
@@ -82,11 +83,17 @@ class Instance:
         fmpy.extract(str(interface.path), str(self.dir))
         self.slave = FMU2Slave(guid=interface.guid, unzipDirectory=str(self.dir),
                                modelIdentifier=interface.model_identifier, instanceName=name)
+        _LAST_MESSAGE.pop(name, None)  # an earlier instance of that name (another run) said it
         try:
             self.slave.instantiate(callbacks=_callbacks(), loggingOn=logging_on)
         except Exception as error:
             self.state = "closed"
-            detail = _LAST_MESSAGE.get(name, "")
+            detail = _LAST_MESSAGE.pop(name, "")
+            try:
+                self.slave.freeLibrary()
+            except Exception:  # noqa: BLE001 - the first error is the one to report
+                pass
+            shutil.rmtree(self.dir, ignore_errors=True)
             raise FmuCallError(name, "fmi2Instantiate", 0.0, 3, detail or str(error)) from None
         self.state = "instantiated"
         self._do_step = self.slave._functions["fmi2DoStep"]  # the raw C function (no per-call wrapping)
@@ -104,8 +111,8 @@ class Instance:
             status = int(error.status)
             # FMI 2.0 2.1.3: after Error only FreeInstance (and getters); after a Discard from
             # DoStep also Terminate; after Fatal nothing
-            self.state = "fatal" if status >= 4 else "error" if status == 3 else "discarded"
-            raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.get(self.name, "")) from None
+            self.state = "fatal" if status == 4 else "error" if status in (3, 5) else "discarded"
+            raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.pop(self.name, "")) from None
 
     def setup(self, start_time: float, stop_time: float):
         self.time = start_time
@@ -129,8 +136,9 @@ class Instance:
 
     def _failed(self, call: str, status: int):
         """Record what a status above Warning means for later calls, and raise."""
-        self.state = "fatal" if status >= 4 else "error" if status == 3 else "discarded"
-        raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.get(self.name, ""))
+        # Pending (5) cannot come from a synchronous call: treated as an error
+        self.state = "fatal" if status == 4 else "error" if status in (3, 5) else "discarded"
+        raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.pop(self.name, ""))
 
     def _usable(self, call: str, getter: bool):
         if self.state in ("fatal", "closed") or (self.state in ("error", "discarded") and not getter):
@@ -189,7 +197,7 @@ class Instance:
             LOG.warning("[%s] left as is after fmi2Fatal: no further call into it", self.name)
             self.state = "closed"
             return
-        if self.state in ("initializing", "stepping", "discarded"):
+        if self.state in ("stepping", "discarded"):  # FMI 2.0: not from initialization mode
             try:
                 self.slave.terminate()
             except FMICallException:

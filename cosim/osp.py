@@ -444,11 +444,14 @@ def load(path, stop_time: Optional[float] = None):
     Supported (OSP-IS 0.1, with libcosim's reading): StartTime, EndTime (or ``stop_time``),
     BaseStepSize (libcosim's default 0.1 s if absent), Algorithm fixedStep, Simulators
     with local sources and stepSize, InitialValues, VariableConnection (directed by the
-    variables' causalities), VariableGroupConnection (groups from the OspModelDescriptions
-    beside the FMUs or the configuration, nested groups included), LinearTransformation
+    variables' causalities; their ``causality`` and ``powerBond`` attributes are not
+    needed), VariableGroupConnection (groups from the OspModelDescriptions, 1.0.0 or 1.0.1,
+    named after the modelName (libcosim) or the FMU file (osp-validator, ospx), beside the
+    FMUs or the configuration, nested groups included), LinearTransformation
     functions (which must match the conversion the master derives from the units: this
     master converts by units only). Refused, naming the element: Sum and VectorSum
-    functions, SignalGroupConnection, the ecco algorithm. Logged: LogConfig.xml's
+    functions, SignalGroupConnection, the ecco algorithm, the pre-OSP-IS MSMI format
+    (no version, VariableConnections/ScalarConnection). Logged: LogConfig.xml's
     variables if the folder has one, else every output. Multi-rate semantics are
     libcosim's: a slower simulator's outputs are passed on at its communication points
     (output_visibility 'communication_point'; libcosim's fixed_step_algorithm transfers a
@@ -467,7 +470,9 @@ def load(path, stop_time: Optional[float] = None):
     if root.tag != _s("OspSystemStructure"):
         raise _error(f"{where}: the root is {root.tag!r}, not OspSystemStructure in namespace {SYSTEM_NS}")
     if root.get("version") != "0.1":
-        raise _error(f"{where}: OspSystemStructure version {root.get('version')!r}; OSP-IS 0.1 is read")
+        legacy = " (VariableConnections/ScalarConnection: the pre-OSP-IS MSMI draft, which libcosim no longer " \
+                 "reads either)" if _child(root, "VariableConnections") is not None else ""
+        raise _error(f"{where}: OspSystemStructure version {root.get('version')!r}{legacy}; OSP-IS 0.1 is read")
     base = structure.parent.resolve()
     algorithm = (_child(root, "Algorithm").text or "").strip() if _child(root, "Algorithm") is not None else "fixedStep"
     if algorithm != "fixedStep":
@@ -513,11 +518,13 @@ def load(path, stop_time: Optional[float] = None):
                                     f"is not a Real, Integer, Boolean or String value") from None
             entry["parameters"][initial.get("variable")] = value
         data["components"][component] = entry
+        # libcosim: <modelName>_OspModelDescription.xml beside the configuration; osp-validator
+        # and ospx: <FMU file name>_OspModelDescription.xml beside the FMU or the configuration
         for folder in (fmu.parent, base):
-            candidate = folder / f"{interface.model_name}_OspModelDescription.xml"
-            if candidate.is_file():
-                emds[component] = _read_groups(candidate)
-                break
+            for stem in dict.fromkeys((interface.model_name, fmu.stem)):
+                candidate = folder / f"{stem}_OspModelDescription.xml"
+                if component not in emds and candidate.is_file():
+                    emds[component] = _read_groups(candidate)
     data["order"] = order
 
     def variable(simulator: str, name: str, at: str):

@@ -117,13 +117,17 @@ def observed_variables(system) -> dict:
 
 
 class Simulation:
-    def __init__(self, scenario: Union[str, Path, Scenario], fmus=None, out=None, logging_on: bool = False):
+    def __init__(self, scenario: Union[str, Path, Scenario], fmus=None, out=None, logging_on: bool = False,
+                 work_dir=None):
+        """``work_dir``: where the FMUs are extracted while the run lasts (a fresh folder
+        under it, removed at the end; default the system's temporary folder)."""
         self.scenario = scenario if isinstance(scenario, Scenario) else scenario_mod.load(scenario)
         # {fmus} in a scenario: the folder given, else fmus/ beside the scenario's folder
         self.fmus = Path(fmus).resolve() if fmus is not None else self.scenario.folder().parent / "fmus"
         self.system = system_mod.build(self.scenario, self.fmus)
         self.out = Path(out) if out is not None else Path("results") / self.scenario.name
         self.logging_on = logging_on
+        self.work_dir = work_dir
         self.instances: dict[str, Instance] = {}
         self.tick = 0
         self.metadata: dict = {}
@@ -155,7 +159,9 @@ class Simulation:
     def initialize(self) -> None:
         self._started = wallclock.perf_counter()
         self.out.mkdir(parents=True, exist_ok=True)
-        self._work = Path(tempfile.mkdtemp(prefix=f"cosim_{self.scenario.name}_"))
+        if self.work_dir is not None:
+            Path(self.work_dir).mkdir(parents=True, exist_ok=True)
+        self._work = Path(tempfile.mkdtemp(prefix=f"cosim_{self.scenario.name}_", dir=self.work_dir))
         self._write_metadata("running")
         try:
             for name in self.system.order:
@@ -238,8 +244,7 @@ class Simulation:
             self._recorder.close()
         for instance in self.instances.values():
             instance.close()
-        if self._work is not None:
-            shutil.rmtree(self._work, ignore_errors=True)
+        self._remove_work()
         if not self.metadata or self.metadata.get("status") == "running":
             if status == "completed" and not self.finished:
                 status = "stopped"  # closed before the stop time (step-by-step use)
@@ -294,9 +299,17 @@ class Simulation:
             self._recorder.close()
         for instance in self.instances.values():
             instance.close()
+        self._remove_work()
+        self._write_metadata(status, error=str(error))
+
+    def _remove_work(self) -> None:
         if self._work is not None:
             shutil.rmtree(self._work, ignore_errors=True)
-        self._write_metadata(status, error=str(error))
+            if self.work_dir is not None:
+                try:
+                    Path(self.work_dir).rmdir()  # only if nothing else is in it
+                except OSError:
+                    pass
 
     def _as_simulation_error(self, error: BaseException) -> BaseException:
         if isinstance(error, KeyboardInterrupt):

@@ -1,10 +1,13 @@
 """SSP 1.0 archives: export a scenario (so that other engines run it), import one (so
-that this master runs SSPs, at least those it writes).
+that this master runs SSPs: those it writes and those other tools write, see ``load``).
 
 An exported archive holds ``SystemStructure.ssd``, the FMUs under ``resources/``, one
 parameter set per component (``resources/<component>.ssv``, all named ``initial``:
 the parameters, the steering step and the t0 events), connections with a
-``ssc:LinearTransformation`` where units are converted, and the OSP annotations
+``ssc:LinearTransformation`` where units are converted (with
+``suppressUnitConversion="true"``: SSP 1.0 applies a transformation on top of the
+automatic unit conversion otherwise, so a unit-converting importer such as OMSimulator
+would convert twice; libcosim and ecos apply the transformation alone), and the OSP annotations
 ``FixedStepAlgorithm`` (base step) and ``StepSizeHint`` (each component's step), so
 that multi-rate survives (when a slower component's outputs become visible is the
 engine's choice: docs/engines.md). Events after t0, logging and metrics have no SSP form and
@@ -12,10 +15,11 @@ are not exported (the export says so).
 """
 from __future__ import annotations
 
-import shutil
 import tempfile
 import zipfile
 from pathlib import Path
+from typing import Optional
+from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
 from . import system as system_mod
@@ -97,7 +101,8 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
         connection = ET.SubElement(connections, _q("ssd", "Connection"), {
             "startElement": link.source.component, "startConnector": link.source.variable.name,
             "endElement": link.target.component, "endConnector": link.target.variable.name})
-        if not link.convert.identity:
+        if not link.convert.identity:  # the transformation instead of (not on top of) a unit conversion
+            connection.set("suppressUnitConversion", "true")
             ET.SubElement(connection, _q("ssc", "LinearTransformation"),
                           {"factor": repr(link.convert.factor), "offset": repr(link.convert.offset)})
     experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
@@ -127,28 +132,161 @@ def _parameter_set(values: dict) -> str:
     return ET.tostring(root, encoding="unicode", xml_declaration=True)
 
 
-def _number(text: str):
-    return float(text)
+# ----------------------------------------------------------------------------- import
+
+OMS = "org.openmodelica"  # OMSimulator's annotation type (its FixedStepMaster gives the step)
+FMU_TYPE = "application/x-fmu-sharedlibrary"
+PARAMETER_SET_TYPE = "application/x-ssp-parameter-set"
+# SSP 1.0 5.3.2.x: the other transformations of a connection (value maps): no form here
+_MAPS = ("BooleanMappingTransformation", "IntegerMappingTransformation", "EnumerationMappingTransformation")
+_CONNECTION_CHILDREN = ("LinearTransformation", "ConnectionGeometry", "Annotations")
+_BOOLEAN = {"true": True, "1": True, "false": False, "0": False}  # xs:boolean
 
 
-def load(archive, work_dir=None, output_visibility: str = "communication_point") -> Scenario:
-    """A Scenario from an SSP 1.0 archive (or folder) of FMI 2.0 co-simulation FMUs.
+def _local(tag) -> str:
+    return tag.rpartition("}")[2] if isinstance(tag, str) else ""
 
-    Supported: components with FMU sources, connections (a LinearTransformation must
-    match the unit conversion that the master derives from the connectors' units),
-    parameter bindings (.ssv files or inline values, ssv Real/Integer/Boolean/String),
-    OSP FixedStepAlgorithm and StepSizeHint. Every output is logged. SSP does not say
-    when a slower component's outputs become visible; engines differ (libcosim: at its
-    communication points, like this master's default; ecos: as soon as it has
-    stepped): ``output_visibility`` chooses (docs/engines.md)."""
+
+def _number(text, where: str) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{where}: expected a number, got {text!r}") from None
+
+
+def _uri_path(source: str, base: Path, where: str) -> Path:
+    """A local file from an SSP URI reference (SSP 1.0 5.3.1: relative to the SSD):
+    ``resources/a.fmu``, ``./resources/a.fmu``, ``resources/my%20ship.fmu``, ``file:...``."""
+    parsed = urlparse(source)
+    if parsed.scheme not in ("", "file"):
+        raise ScenarioError(f"{where}: source {source!r}: only files of the archive (or local files) can "
+                            f"run here, not {parsed.scheme}:// (remote or proxy FMUs)")
+    path = Path(unquote(parsed.path))
+    return path if path.is_absolute() else (base / path).resolve()
+
+
+def _ssd_units(root) -> dict:
+    """The ssd:Units of the SSD (SSP 1.0 5.5, ssc:Unit/ssc:BaseUnit), as UnitDefinitions."""
+    from .model_description import BASE_UNITS, UnitDefinition
+    found = {}
+    for unit in root.findall("ssd:Units/ssc:Unit", NS):
+        base = unit.find("ssc:BaseUnit", NS)
+        attributes = base.attrib if base is not None else {}
+        found[unit.get("name")] = UnitDefinition(
+            unit.get("name"), tuple(int(attributes.get(b, 0)) for b in BASE_UNITS),
+            float(attributes.get("factor", 1.0)), float(attributes.get("offset", 0.0)))
+    return found
+
+
+def _osp(element, name: str):
+    """The first OSP annotation element ``name`` under ``element``: in an ssc:Annotation of
+    type com.opensimulationplatform, in either namespace URI in use (libcosim's test data and
+    demo cases write http://opensimulationplatform.com/SSP/OSPAnnotations, this module
+    https://; libcosim itself reads the osp: prefix and ignores the URI)."""
+    if element is None:
+        return None
+    for annotation in element.iter(_q("ssc", "Annotation")):
+        if annotation.get("type") == OSP:
+            for found in annotation.iter():
+                if _local(found.tag) == name and found.tag.startswith(("{https://opensimulationplatform.com/",
+                                                                       "{http://opensimulationplatform.com/")):
+                    return found
+    return None
+
+
+def _base_step(root, system, where: str) -> Optional[float]:
+    """The base step from the annotations other tools write: the OSP FixedStepAlgorithm
+    (DefaultExperiment, as libcosim and ecos read it) or OMSimulator's FixedStepMaster
+    (the system's org.openmodelica annotation)."""
+    experiment = root.find("ssd:DefaultExperiment", NS)
+    if experiment is not None:
+        base = _osp(experiment, "FixedStepAlgorithm")
+        if base is not None:
+            return _number(base.get("baseStepSize"), f"{where}: osp:FixedStepAlgorithm baseStepSize")
+    for annotation in system.findall("ssd:Annotations/ssc:Annotation", NS):
+        if annotation.get("type") != OMS:
+            continue
+        for element in annotation.iter():
+            if _local(element.tag) == "FixedStepMaster":
+                return _number(element.get("stepSize"), f"{where}: OMSimulator FixedStepMaster stepSize")
+            if _local(element.tag) == "VariableStepMaster":
+                raise ScenarioError(f"{where}: System {system.get('name')!r} asks for OMSimulator's "
+                                    f"VariableStepMaster; this master steps at a fixed step: give the step")
+    return None
+
+
+def _parameter_sets(binding, base: Path, where: str) -> list:
+    """(ParameterSet element, file or 'inline') of one ssd:ParameterBinding (SSP 1.0 5.3.4:
+    a referenced .ssv, or inline ssd:ParameterValues)."""
+    kind = binding.get("type", PARAMETER_SET_TYPE)
+    if kind != PARAMETER_SET_TYPE:
+        raise ScenarioError(f"{where}: ParameterBinding type {kind!r}: only {PARAMETER_SET_TYPE} (.ssv) is read")
+    if binding.find("ssd:ParameterMapping", NS) is not None:
+        raise ScenarioError(f"{where}: ParameterBinding {binding.get('source') or '(inline)'} has an "
+                            f"ssd:ParameterMapping (.ssm): parameter mappings are not supported by this master")
+    if binding.get("sourceBase", "SSD") != "SSD":
+        raise ScenarioError(f"{where}: ParameterBinding {binding.get('source')!r} with sourceBase "
+                            f"{binding.get('sourceBase')!r}: only sources relative to the SSD are read")
+    sets = []
+    if binding.get("source") is not None:
+        path = _uri_path(binding.get("source"), base, where)
+        try:
+            root = ET.parse(path).getroot()
+        except FileNotFoundError:
+            raise ScenarioError(f"{where}: ParameterBinding source {binding.get('source')!r}: no such file") from None
+        except ET.ParseError as error:
+            raise ScenarioError(f"{where}: {binding.get('source')}: not XML: {error}") from None
+        if root.tag != _q("ssv", "ParameterSet"):
+            raise ScenarioError(f"{where}: {binding.get('source')}: not an SSP 1.0 ssv:ParameterSet "
+                                f"(root {root.tag!r})")
+        sets.append((root, binding.get("source")))
+    inline = binding.find("ssd:ParameterValues/ssv:ParameterSet", NS)
+    if inline is not None:
+        sets.append((inline, "inline ParameterValues"))
+    return sets
+
+
+def load(archive, work_dir=None, output_visibility: str = "communication_point", step: Optional[float] = None,
+         stop_time: Optional[float] = None, parameter_set: Optional[str] = None) -> Scenario:
+    """A Scenario from an SSP 1.0 archive (.ssp), its unpacked folder, or an .ssd file, of
+    FMI 2.0 co-simulation FMUs: those this module exports and those other tools write
+    (OMSimulator, libcosim's and ecos's examples, FMPy's).
+
+    Read (SSP 1.0 section 5): one ssd:System of ssd:Component elements of type
+    application/x-fmu-sharedlibrary whose sources are relative URIs (``./``, ``%20``,
+    ``file:`` allowed); ssd:Connectors (their units, resolved with ssd:Units, must agree
+    with the FMU's; a connector unit stands for an FMU variable without one); connections
+    (an ssc:LinearTransformation, with or without suppressUnitConversion, must equal the
+    unit conversion the master derives, since this master converts by units only;
+    libcosim and ecos apply the transformation alone, which is how it is read; without
+    one, units are converted as SSP says, unless suppressUnitConversion, which is then
+    refused where the units differ); connections to the system's own output connectors
+    (logged); parameter bindings (5.3.4) on components and on the system (hierarchical
+    ``component.variable`` names, ``prefix``), from .ssv files (any namespace prefix) or
+    inline, ssv Real (with ``unit``: converted), Integer, Boolean, String; the step from
+    ``step``, else the OSP FixedStepAlgorithm, else OMSimulator's FixedStepMaster; the
+    start and stop time from the DefaultExperiment (or ``stop_time``); OSP StepSizeHint.
+    Every output connector is logged (every FMU output where a component lists none).
+    ``parameter_set`` applies only the parameter sets of that name (libcosim and ecos
+    choose one so); by default every binding applies, and two that give one variable
+    different values are refused. Refused, naming the element and the file: nested
+    systems, signal dictionaries, other component types, model-exchange-only FMUs,
+    parameter mappings, value-map transformations, Enumeration/Binary values.
+
+    SSP does not say when a slower component's outputs become visible; engines differ
+    (libcosim: at its communication points, like this master's default; ecos: as soon as
+    it has stepped): ``output_visibility`` chooses (docs/engines.md)."""
+    from . import model_description
     archive = Path(archive)
     where = str(archive)
     if not archive.exists():
         raise ScenarioError(f"{where}: no such SSP archive")
-    folder = Path(work_dir or tempfile.mkdtemp(prefix="cosim_ssp_"))
     if archive.is_dir():
-        shutil.copytree(archive, folder, dirs_exist_ok=True)
+        folder, ssd = archive, archive / "SystemStructure.ssd"
+    elif archive.suffix.lower() == ".ssd":
+        folder, ssd = archive.parent, archive
     else:
+        folder = Path(work_dir or tempfile.mkdtemp(prefix="cosim_ssp_"))
         try:
             with zipfile.ZipFile(archive) as z:
                 for member in z.namelist():
@@ -158,65 +296,210 @@ def load(archive, work_dir=None, output_visibility: str = "communication_point")
                 z.extractall(folder)
         except zipfile.BadZipFile as error:
             raise ScenarioError(f"{where}: not an SSP archive: {error}") from None
-    ssd = folder / "SystemStructure.ssd"
+        ssd = folder / "SystemStructure.ssd"
     if not ssd.is_file():
         raise ScenarioError(f"{where}: has no SystemStructure.ssd")
+    base = ssd.parent.resolve()
+    if ssd != archive:
+        where = f"{where}: {ssd.name}"
     try:
         root = ET.parse(ssd).getroot()
     except ET.ParseError as error:
-        raise ScenarioError(f"{where}: SystemStructure.ssd is not XML: {error}") from None
+        raise ScenarioError(f"{where}: not XML: {error}") from None
     if root.tag != _q("ssd", "SystemStructureDescription") or root.get("version") != "1.0":
-        raise ScenarioError(f"{where}: not an SSP 1.0 SystemStructureDescription")
+        raise ScenarioError(f"{where}: not an SSP 1.0 SystemStructureDescription (root {root.tag!r}, version "
+                            f"{root.get('version')!r}; namespace {NS['ssd']}, version 1.0 is read)")
     system = root.find("ssd:System", NS)
+    if system is None:
+        raise ScenarioError(f"{where}: has no ssd:System")
+    at_system = f"{where}: System {system.get('name')!r}"
+    elements = system.find("ssd:Elements", NS)
+    elements = list(elements) if elements is not None else []
+    for element in elements:
+        kind = _local(element.tag)
+        if kind == "System":
+            raise ScenarioError(f"{at_system}: nested ssd:System {element.get('name')!r}: hierarchical systems are "
+                                f"not supported by this master (flatten it: one System of Components)")
+        if kind == "SignalDictionaryReference":
+            raise ScenarioError(f"{at_system}: ssd:SignalDictionaryReference {element.get('name')!r}: signal "
+                                f"dictionaries are not supported by this master")
     experiment = root.find("ssd:DefaultExperiment", NS)
-    base = experiment.find(".//osp:FixedStepAlgorithm", NS) if experiment is not None else None
-    if base is None:
-        raise ScenarioError(f"{where}: DefaultExperiment has no OSP FixedStepAlgorithm (base step)")
-    step = _number(base.get("baseStepSize"))
+    if step is None:
+        step = _base_step(root, system, where)
+    if step is None:
+        raise ScenarioError(f"{where}: no base step (neither an OSP FixedStepAlgorithm in the DefaultExperiment "
+                            f"nor an OMSimulator FixedStepMaster): give the step")
+    start = _number(experiment.get("startTime", "0"), f"{where}: DefaultExperiment startTime") \
+        if experiment is not None else 0.0
+    if stop_time is None:
+        if experiment is None or experiment.get("stopTime") is None:
+            raise ScenarioError(f"{where}: the DefaultExperiment has no stopTime: give the stop time")
+        stop_time = _number(experiment.get("stopTime"), f"{where}: DefaultExperiment stopTime")
+    ssd_units = _ssd_units(root)
     data = {"name": root.get("name") or archive.stem, "description": system.get("description", ""),
-            "output_visibility": output_visibility,
-            "start_time": _number(experiment.get("startTime", "0")),
-            "stop_time": _number(experiment.get("stopTime")), "step": step, "components": {},
-            "connections": [], "logging": {"variables": []}}
-    order = []
-    for component in system.find("ssd:Elements", NS).findall("ssd:Component", NS):
+            "output_visibility": output_visibility, "start_time": start, "stop_time": stop_time,
+            "step": step, "components": {}, "connections": [], "logging": {"variables": []}}
+    interfaces, connectors, order = {}, {}, []
+    logged = data["logging"]["variables"]
+    for component in elements:
+        if _local(component.tag) != "Component":
+            continue
         name = component.get("name")
+        at = f"{where}: Component {name!r}"
+        kind = component.get("type", FMU_TYPE)
+        if kind != FMU_TYPE:
+            raise ScenarioError(f"{at}: type {kind!r}: only FMUs ({FMU_TYPE}) can run here")
+        if component.get("implementation", "any") not in ("any", "CoSimulation"):
+            raise ScenarioError(f"{at}: implementation {component.get('implementation')!r}: this master runs "
+                                f"FMI 2.0 co-simulation FMUs")
+        fmu = _uri_path(component.get("source", ""), base, at)
+        try:
+            interfaces[name] = model_description.read(fmu)
+        except model_description.FmuError as error:
+            raise ScenarioError(f"{at}: {error}") from None
         order.append(name)
-        entry = {"fmu": str((folder / component.get("source")).resolve()), "parameters": {}}
-        hint = component.find(".//osp:StepSizeHint", NS)
+        entry = {"fmu": str(fmu), "parameters": {}}
+        hint = _osp(component, "StepSizeHint")
         if hint is not None:
-            entry["step"] = _number(hint.get("value"))
-        for binding in component.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
-            inline = binding.find("ssd:ParameterValues/ssv:ParameterSet", NS)
-            pset = inline if inline is not None else ET.parse(folder / binding.get("source")).getroot()
-            for parameter in pset.findall("ssv:Parameters/ssv:Parameter", NS):
-                typed = list(parameter)[0]
-                tag = typed.tag.split("}")[1]
-                text = typed.get("value")
-                value = {"Real": float, "Integer": int, "Boolean": lambda v: v == "true",
-                         "String": str}[tag](text)
-                entry["parameters"][parameter.get("name")] = value
-        for connector in component.findall("ssd:Connectors/ssd:Connector", NS):
+            entry["step"] = _number(hint.get("value"), f"{at}: osp:StepSizeHint")
+        declared = component.findall("ssd:Connectors/ssd:Connector", NS)
+        connectors[name] = {}
+        for connector in declared:
+            typed = next((c for c in connector if _local(c.tag) in _TYPE_TAG), None)
+            connectors[name][connector.get("name")] = typed.get("unit") if typed is not None else None
             if connector.get("kind") == "output":
-                data["logging"]["variables"].append(f"{name}.{connector.get('name')}")
+                logged.append(f"{name}.{connector.get('name')}")
+        if not declared:
+            logged += [f"{name}.{v.name}" for v in interfaces[name].variables.values() if v.causality == "output"]
         data["components"][name] = entry
     data["order"] = order
+    _check_connector_units(interfaces, connectors, ssd_units, where)
+
+    # parameter bindings: the components' (bare names) and the system's (component.variable)
+    sources: dict = {}
+
+    def bind(element, owner: Optional[str], at: str):
+        for binding in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
+            prefix = binding.get("prefix", "")
+            for pset, origin in _parameter_sets(binding, base, at):
+                if parameter_set is not None and pset.get("name") != parameter_set:
+                    continue
+                for parameter in pset.findall("ssv:Parameters/ssv:Parameter", NS):
+                    full = prefix + (parameter.get("name") or "")
+                    here = f"{at}: {origin}: Parameter {parameter.get('name')!r}"
+                    component, variable = (owner, full) if owner else _split(full, order, here)
+                    value = _parameter_value(parameter, interfaces[component], variable, here)
+                    key = (component, variable)
+                    if key in sources and sources[key][0] != value:
+                        raise ScenarioError(f"{here}: {component}.{variable} = {value!r}, but {sources[key][1]} "
+                                            f"gives {sources[key][0]!r}: which applies is not decided here "
+                                            f"(choose one with parameter_set)")
+                    sources[key] = (value, f"{at}: {origin}")
+                    data["components"][component]["parameters"][variable] = value
+    for component in elements:
+        if _local(component.tag) == "Component":
+            bind(component, component.get("name"), f"{where}: Component {component.get('name')!r}")
+    bind(system, None, at_system)
+
     transforms = []
     for connection in system.findall("ssd:Connections/ssd:Connection", NS):
-        source = f"{connection.get('startElement')}.{connection.get('startConnector')}"
-        target = f"{connection.get('endElement')}.{connection.get('endConnector')}"
-        data["connections"].append({"from": source, "to": target})
+        a, ca, b, cb = (connection.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector"))
+        at = f"{where}: Connection {a or '(system)'}.{ca} -> {b or '(system)'}.{cb}"
+        for element in connection:
+            if isinstance(element.tag, str) and _local(element.tag) not in _CONNECTION_CHILDREN:
+                kind = "value-map transformations are" if _local(element.tag) in _MAPS else "it is"
+                raise ScenarioError(f"{at}: ssc:{_local(element.tag)}: {kind} not supported by this master "
+                                    f"(only ssc:LinearTransformation)")
+        if b is None and a in interfaces:  # the system's own output connector: exposes a component output
+            logged.append(f"{a}.{ca}")
+            continue
+        if a is None or b is None or a not in interfaces or b not in interfaces:
+            raise ScenarioError(f"{at}: connects {'the system' if a is None or b is None else 'an unknown element'}"
+                                f" (elements: {', '.join(order)}): only connections between components run here")
+        source, target = f"{a}.{ca}", f"{b}.{cb}"
+        entry = {"from": source, "to": target}
+        va, vb = (_variable(interfaces[c], c, v, at) for c, v in ((a, ca), (b, cb)))
+        if va.type == "Real" and bool(va.unit) != bool(vb.unit):  # a connector unit stands for a missing one
+            assumed = connectors[a].get(ca) or connectors[b].get(cb)
+            if assumed:
+                entry["assume_unit"] = assumed
+        data["connections"].append(entry)
+        suppress = _BOOLEAN.get(connection.get("suppressUnitConversion", "false").strip())
         transform = connection.find("ssc:LinearTransformation", NS)
         if transform is not None:
-            transforms.append((source, target, float(transform.get("factor", 1)), float(transform.get("offset", 0))))
+            transforms.append((source, target, _number(transform.get("factor", "1"), f"{at}: factor"),
+                               _number(transform.get("offset", "0"), f"{at}: offset"), at))
+        elif suppress:
+            transforms.append((source, target, 1.0, 0.0, f"{at} (suppressUnitConversion, no transformation)"))
+    logged[:] = list(dict.fromkeys(logged))
     scenario = from_dict(data, where)
     built = system_mod.build(scenario)  # the master's own unit conversions
     derived = {(f"{l.source.component}.{l.source.variable.name}", f"{l.target.component}.{l.target.variable.name}"):
                l.convert for l in built.links}
-    for source, target, factor, offset in transforms:
+    for source, target, factor, offset, at in transforms:
         convert = derived[source, target]
         if abs(convert.factor - factor) > 1e-12 * abs(factor) or abs(convert.offset - offset) > 1e-12:
-            raise ScenarioError(f"{where}: connection {source} -> {target}: LinearTransformation factor {factor} "
-                                f"offset {offset} differs from the connectors' unit conversion "
-                                f"({convert.factor}, {convert.offset}); this master converts by units only")
+            raise ScenarioError(f"{at}: LinearTransformation factor {factor} offset {offset} differs from the "
+                                f"unit conversion of the connectors ({convert.factor}, {convert.offset}); "
+                                f"this master converts by units only")
     return scenario
+
+
+def _variable(interface, component: str, name: str, at: str):
+    try:
+        return interface.variable(name, component)
+    except KeyError as error:
+        raise ScenarioError(f"{at}: {error.args[0]}") from None
+
+
+def _split(full: str, order: list, at: str) -> tuple[str, str]:
+    """'component.variable' of a system-level parameter (the longest component name that
+    prefixes it: FMU variable names have dots too)."""
+    for component in sorted(order, key=len, reverse=True):
+        if full.startswith(component + "."):
+            return component, full[len(component) + 1:]
+    raise ScenarioError(f"{at}: a system-level parameter names 'component.variable' (components: "
+                        f"{', '.join(order)}); {full!r} names none")
+
+
+def _parameter_value(parameter, interface, variable: str, at: str):
+    typed = next((c for c in parameter if isinstance(c.tag, str) and c.tag.startswith("{" + NS["ssv"])), None)
+    kind = _local(typed.tag) if typed is not None else None
+    if kind not in _TYPE_TAG:
+        raise ScenarioError(f"{at}: {kind or 'no value'}: only ssv Real, Integer, Boolean and String values are read")
+    text = typed.get("value")
+    try:
+        if kind == "Real":
+            value = float(text)
+            unit = typed.get("unit")
+            var = interface.variables.get(variable)
+            if unit and var is not None and var.unit and unit != var.unit:
+                return {"value": value, "unit": unit}  # converted by the master into the variable's unit
+            return value
+        if kind == "Integer":
+            return int(text)
+        if kind == "Boolean":
+            return _BOOLEAN[text.strip()]
+        return text if text is not None else ""
+    except (TypeError, ValueError, KeyError, AttributeError):
+        raise ScenarioError(f"{at}: {kind} {text!r} is not an xs:{kind.lower() if kind != 'Real' else 'double'}") from None
+
+
+def _check_connector_units(interfaces: dict, connectors: dict, ssd_units: dict, where: str) -> None:
+    """A connector's unit (SSP 1.0 5.3.3, resolved with ssd:Units) must be the FMU
+    variable's (or stand for a variable without one): this master converts by the FMUs' units."""
+    from . import units
+    for component, declared in connectors.items():
+        interface = interfaces[component]
+        for name, unit in declared.items():
+            var = interface.variables.get(name)
+            if unit is None or var is None or var.unit is None or var.type != "Real" or unit == var.unit:
+                continue
+            at = f"{where}: Component {component!r} Connector {name!r}"
+            try:
+                same = units.conversion(unit, ssd_units, var.unit, interface.units, at).identity
+            except units.UnitError as error:
+                raise ScenarioError(str(error)) from None
+            if not same:
+                raise ScenarioError(f"{at}: unit {unit!r} differs from the FMU's {var.unit!r}; this master "
+                                    f"takes units from the FMUs")

@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import socket
 import sys
 import time
@@ -85,7 +86,8 @@ def run_case(spec: dict) -> dict:
         from .simulation import Simulation
         source = Path(spec["source"]) if spec.get("source") else None
         scenario = from_dict(spec["scenario"], f"{spec['source']} (sweep case {spec['label']})", source)
-        sim = Simulation(scenario, fmus=spec["fmus"], out=spec["out"])
+        # the FMUs are extracted under the case's folder: if the process dies, died_row removes them
+        sim = Simulation(scenario, fmus=spec["fmus"], out=spec["out"], work_dir=Path(spec["out"]) / WORK)
         sim.run(progress=_Watch(spec.get("timeout"), spec.get("stop_file")))
         columns = postprocess.read_csv(sim.result_csv)
         results = postprocess.evaluate(scenario, columns) if scenario.metrics else {}
@@ -103,7 +105,7 @@ def run_case(spec: dict) -> dict:
         row["error"] = "interrupted (the sweep was stopped)"
     except Exception as error:  # noqa: BLE001 - a failed case is a row, not a crash
         row["status"] = "failed"
-        row["error"] = f"{type(error).__name__}: {error}" if not str(error) else str(error).strip()
+        row["error"] = str(error).strip() or type(error).__name__
     if sim is not None:
         row["time_reached_s"] = _clean(sim.time)
     row["wall_time_s"] = time.perf_counter() - started
@@ -188,12 +190,16 @@ def run_in_subprocess(spec: dict) -> dict:
     return row
 
 
+WORK = "fmu_work"  # under a case's folder, while it runs
+
+
 def died_row(spec: dict, error: str) -> dict:
     """The row of a case whose process died, with how far its CSV got; its metadata
     (left with status 'running') is set to 'failed' with the error."""
     row = base_row(spec)
     row["error"] = error
     row.update(partial_progress(row["csv"]))
+    shutil.rmtree(Path(spec["out"]) / WORK, ignore_errors=True)  # the dead run's extracted FMUs
     try:
         path = Path(row["metadata"])
         metadata = json.loads(path.read_text())

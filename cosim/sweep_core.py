@@ -293,6 +293,12 @@ class Sweep:
             data["steering"]["step"] = steering["steering_step"]
         params = dict(self.spec.parameters)
         params.update({k: v for k, v in settings.items() if k not in SPECIAL_AXES})
+        start = data.get("start_time", 0.0)
+        for event in data.get("events") or []:  # a value the base sets at t0: the case's replaces it
+            if event.get("when") is None and event.get("time") == start:
+                for dotted in [d for d in event["set"] if d in params]:
+                    event["set"][dotted] = params.pop(dotted)
+        data["events"] = [e for e in data.get("events") or [] if e.get("set")]
         for dotted, value in params.items():
             component, _, variable = dotted.partition(".")
             if component not in data["components"]:
@@ -384,6 +390,10 @@ class Sweep:
                     except (ScenarioError, units.UnitError) as error:
                         text = str(error)
                         problems.append(text if text.startswith(self.source) else f"{where}: {text}")
+            if not problems:  # a whole case too: what only the scenario's other parts can refuse
+                first = dict(settings)
+                first.update({a.name: a.values[0] for a in self.axes if a.name != "variant"})
+                build(first, "first case")
         if problems:
             raise SweepError("\n".join(dict.fromkeys(problems)))
 
@@ -451,6 +461,13 @@ def from_dict(data: dict, source: str = "<sweep>", path: Optional[Path] = None,
             value = getattr(plot, what)
             if value is not None and value not in names:
                 raise _bad(source, f"plots[{i}].{what}", f"{value!r} is not an axis (axes: {names})")
+    from .postprocess import HEADLINE
+    known = ({k for kind in base.metrics for k in HEADLINE.get(kind, [])}
+             | {f"{c}_final" for c in spec.final_values or []} | {"wall_time_s", "time_reached_s"})
+    for i, plot in enumerate(spec.plots or []):
+        if plot.metric not in known:
+            raise _bad(source, f"plots[{i}].metric", f"{plot.metric!r} is not a column of the table "
+                                                     f"(metrics: {', '.join(sorted(known))})")
     sweep = Sweep(spec=spec, path=path, base=base, axes=axes)
     for column in spec.final_values or []:
         logged = [c for c, _, _ in base.logging.columns()]

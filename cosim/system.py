@@ -194,11 +194,24 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
 
     def not_fed(s: Optional[Setting], where: str) -> Optional[Setting]:
         if s is not None and (s.target.component, s.target.variable.name) in fed:
+            what = "a start value" if where.startswith("components.") else "an event"
             problems.append(f"{source}: {where}: {s.target.label} is fed by the connection from "
-                            f"{fed[s.target.component, s.target.variable.name]}; an event cannot set it "
+                            f"{fed[s.target.component, s.target.variable.name]}; {what} cannot set it "
                             f"(the connection would overwrite it at the next exchange)")
             return None
         return s
+
+    for s in parameters:  # a start value of an input that a connection feeds would be lost
+        if s.target.variable.causality == "input":
+            not_fed(s, f"components.{s.target.component}.parameters.{s.target.variable.name}")
+    at_start = {dotted: i for i, ev in enumerate(scenario.events)
+                if ev.when is None and ev.time == scenario.start_time for dotted in ev.set}
+    for s in parameters:  # both would be applied at t0, the event last: say so instead
+        dotted = f"{s.target.component}.{s.target.variable.name}"
+        if dotted in at_start:
+            problems.append(f"{source}: components.{s.target.component}.parameters.{s.target.variable.name}: "
+                            f"{dotted} is also set at t0 by events[{at_start[dotted]}], which would win; "
+                            f"set it in one place")
 
     events, conditional = {}, []
     for i, ev in enumerate(scenario.events):

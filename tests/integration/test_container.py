@@ -174,3 +174,24 @@ def test_run_scenario_is_the_container_as_one_more_engine(fmus):
     assert {"ship.heading", "autopilot.rudder_order", "autopilot.energy_J"} <= signals.keys()
     with pytest.raises(ValueError, match="unknown engine 'libcosim'"):
         container.run_scenario(sc, fmus, engine="libcosim")
+
+
+def test_different_fmus_with_the_same_file_name_are_kept_apart(fmus, tmp_path):
+    """The runtime unpacks each FMU into resources/<file stem>: a Disturbances FMU named
+    ShipPlant.fmu (another folder) must not land on the ship's."""
+    import shutil
+    (tmp_path / "alt").mkdir()
+    shutil.copyfile(fmus / "Disturbances.fmu", tmp_path / "alt" / "ShipPlant.fmu")
+    sc = course_change(20.0)
+    components = dict(sc.components)
+    components["disturbances"] = components["disturbances"].model_copy(
+        update={"fmu": str(tmp_path / "alt" / "ShipPlant.fmu")})
+    sc = sc.model_copy(update={"components": components})
+    fmu, _ = container.export(sc, fmus, tmp_path / "clash.fmu")
+    names = zipfile.ZipFile(fmu).namelist()
+    assert "resources/disturbances/modelDescription.xml" in names
+    ours = read_csv(simulation.run(sc, fmus=fmus, out=tmp_path / "master").result_csv)
+    theirs = container.run_in_fmpy(fmu, stop_time=20.0, step=0.1)
+    assert np.max(np.abs(theirs["ship.heading"] - ours["ship.heading"])) <= 1e-12
+    with pytest.raises(container.ContainerError, match="is the FMU of a component"):
+        container.export(sc, fmus, fmus / "ShipPlant.fmu")

@@ -1,0 +1,32 @@
+<?xml version="1.0" encoding="utf-8" ?>
+<OspModelDescription xmlns="https://open-simulation-platform.com/OspModelDescription/1.0.1" version="1.0">
+    <UnitDefinitions>
+        <Unit name="m/s">
+            <BaseUnit kg="0" m="1" s="-1" A="0" K="0" mol="0" cd="0" rad="0" factor="1.0" offset="0.0"/>
+        </Unit>
+        <Unit name="rad">
+            <BaseUnit kg="0" m="0" s="0" A="0" K="0" mol="0" cd="0" rad="1" factor="1.0" offset="0.0"/>
+        </Unit>
+    </UnitDefinitions>
+    <VariableGroups>
+        <!-- INPUTS -->
+        <Generic name="disturbance_inputs">
+            <AngularDisplacement name="rudder_disturbance_in">
+                <Variable ref="disturbance_rudder" unit="rad"/>
+            </AngularDisplacement>
+            <AngularDisplacement name="heading_disturbance_in">
+                <Variable ref="heading_disturbance" unit="rad"/>
+            </AngularDisplacement>
+        </Generic>
+        <!-- OUTPUTS -->
+        <Generic name="heading_feedback">
+            <Variable ref="heading_measured"/>
+            <Variable ref="yaw_rate"/>
+        </Generic>
+        <!-- INPUTS -->
+        <LinearVelocity name="current_velocity">
+            <Variable ref="current_velocity_north" unit="m/s" axis="x"/>
+            <Variable ref="current_velocity_east" unit="m/s" axis="y"/>
+        </LinearVelocity>
+    </VariableGroups>
+</OspModelDescription>

@@ -1,0 +1,80 @@
+"""Findings of the third review (after the speed work and the new exports), pinned."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from cosim import simulation, system
+from cosim.instance import FmuCallError, Instance
+from cosim.model_description import read
+from cosim.scenario import ScenarioError
+
+from .conftest import build_scenario, loop_dict
+
+
+def test_a_start_value_on_a_fed_input_is_refused(fmus_dir):
+    data = loop_dict()
+    data["components"]["ship"]["parameters"] = {"heading_disturbance": 0.1}
+    with pytest.raises(ScenarioError, match=r"components\.ship\.parameters\.heading_disturbance: .*fed by "
+                                            r"the connection from disturbances\.heading_disturbance"):
+        system.build(build_scenario(data), fmus_dir)
+
+
+def test_a_start_value_that_a_t0_event_overrides_is_refused(fmus_dir):
+    data = loop_dict()
+    data["components"]["autopilot"]["parameters"]["heading_setpoint"] = 0.2
+    with pytest.raises(ScenarioError, match=r"autopilot\.heading_setpoint is also set at t0 by events\[0\]"):
+        system.build(build_scenario(data), fmus_dir)
+
+
+def test_an_error_at_initialization_gets_no_fmi2terminate(fmus_dir, tmp_path, monkeypatch):
+    """FMI 2.0: fmi2Terminate only after initialization; an instance still in
+    initialization mode when the run fails gets fmi2FreeInstance only."""
+    from fmpy.fmi2 import FMU2Slave
+    calls = []
+    for name in ("terminate", "freeInstance"):
+        original = getattr(FMU2Slave, name)
+
+        def spy(self, *args, _original=original, _name=name, **kwargs):
+            calls.append((self.instanceName, _name))
+            return _original(self, *args, **kwargs)
+        monkeypatch.setattr(FMU2Slave, name, spy)
+    data = loop_dict(5.0)
+    data["components"]["ship"]["parameters"] = {"T": -1.0}  # refused in initialization mode
+    sim = simulation.Simulation(build_scenario(data), fmus=fmus_dir, out=tmp_path)
+    with pytest.raises(simulation.SimulationError, match="refused T = -1"):
+        sim.run()
+    # the others were still in initialization mode: freed, not terminated
+    assert [c for _, c in calls] == ["freeInstance"] * 3, calls
+
+
+def test_an_error_message_of_an_earlier_run_is_not_reported_again(fmus_dir, tmp_path):
+    fmu = read(fmus_dir / "ShipPlant.fmu")
+    messages = []
+    for kind in ("error", "discard"):
+        ship = Instance("ship", fmu, tmp_path / kind)
+        try:
+            ship.setup(0.0, 10.0)
+            ship.set("Real", [fmu.variables["fault_time"].value_reference], [0.0])
+            ship.set("String", [fmu.variables["fault_kind"].value_reference], [kind])
+            ship.exit_initialization()
+            with pytest.raises(FmuCallError) as info:
+                ship.do_step(0.0, 0.1)
+            messages.append(str(info.value))
+        finally:
+            ship.close()
+    assert "injected fault (error)" in messages[0]
+    assert messages[1].endswith("returned Discard") and "injected" not in messages[1], messages[1]
+
+
+def test_units_of_a_start_value_on_an_input_still_work(fmus_dir, tmp_path):
+    data = loop_dict(1.0)
+    data["events"] = []
+    data["components"]["autopilot"]["parameters"]["heading_setpoint"] = {"value": 10.0, "unit": "deg"}
+    sim = simulation.Simulation(build_scenario(data), fmus=fmus_dir, out=tmp_path)
+    sim.initialize()
+    try:
+        assert sim.get("autopilot.heading_setpoint") == pytest.approx(math.radians(10.0))
+    finally:
+        sim.close()
