@@ -40,46 +40,57 @@ def _progress(total_ticks: int, quiet: bool):
 
 
 def cmd_run(args) -> int:
+    import contextlib
     from . import postprocess, simulation
-    from .scenario import ScenarioError
+    from .scenario import ScenarioError, from_dict, load
 
     path = _scenario_path(args.scenario, args.scenarios)
-    try:
-        if path.suffix == ".ssp":
-            from . import ssp
-            path = ssp.load(path)
-        elif path.suffix == ".xml" or (path.is_dir() and (path / "OspSystemStructure.xml").is_file()):
-            from . import osp  # an OSP-IS configuration (OspSystemStructure.xml or its folder)
-            path = osp.load(path)
-        if args.output_visibility is not None:
-            from .scenario import load
-            path = (path if not isinstance(path, Path) else load(path)).model_copy(
-                update={"output_visibility": args.output_visibility})
-        sim = simulation.Simulation(path, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging)
-        if args.steering_step is not None:
-            sim = postprocess.with_steering_step(sim, args.steering_step, args)
-    except ScenarioError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    if sim.scenario.variants:
-        return _run_study(sim, args)
-    update, done = _progress(sim.scenario.ticks, args.quiet)
-    try:
-        sim.run(progress=update)
-    except simulation.SimulationError as error:
+    step, stop_time = getattr(args, "step", None), getattr(args, "stop_time", None)
+    with contextlib.ExitStack() as cleanup:  # an unpacked .ssp is removed after the run
+        try:
+            if path.suffix.lower() in (".ssp", ".ssd") or (
+                    path.is_dir() and not (path / "OspSystemStructure.xml").is_file()
+                    and (path / "SystemStructure.ssd").is_file()):
+                from . import ssp  # an SSP 1.0 archive, its .ssd, or its unpacked folder
+                scenario = cleanup.enter_context(ssp.loaded(path, step=step, stop_time=stop_time))
+            elif path.suffix == ".xml" or (path.is_dir() and (path / "OspSystemStructure.xml").is_file()):
+                from . import osp  # an OSP-IS configuration (OspSystemStructure.xml or its folder)
+                scenario = osp.load(path, stop_time=stop_time, step=step)
+            else:
+                scenario = load(path)
+                changes = {k: v for k, v in (("step", step), ("stop_time", stop_time)) if v is not None}
+                if changes:  # validated again: an error names the key (and the file)
+                    data = scenario.model_dump(mode="python", by_alias=True, exclude={"source"})
+                    data.update(changes)
+                    given = " ".join(f"--{k.replace('_', '-')} {v:g}" for k, v in changes.items())
+                    scenario = from_dict(data, f"{scenario.source or path} with {given}", scenario.source)
+            if args.output_visibility is not None:
+                scenario = scenario.model_copy(update={"output_visibility": args.output_visibility})
+            sim = simulation.Simulation(scenario, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging)
+            if args.steering_step is not None:
+                sim = postprocess.with_steering_step(sim, args.steering_step, args)
+        except ScenarioError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if sim.scenario.variants:
+            return _run_study(sim, args)
+        update, done = _progress(sim.scenario.ticks, args.quiet)
+        try:
+            sim.run(progress=update)
+        except simulation.SimulationError as error:
+            done()
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_RUN_FAILED
+        except KeyboardInterrupt:
+            done()
+            print(f"interrupted at t = {sim.time:g} s; partial results: {sim.result_csv}", file=sys.stderr)
+            return EXIT_INTERRUPTED
         done()
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_RUN_FAILED
-    except KeyboardInterrupt:
-        done()
-        print(f"interrupted at t = {sim.time:g} s; partial results: {sim.result_csv}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    done()
-    report = postprocess.after_run(sim, plots=not args.no_plots)
-    print(f"results in {sim.out}/ ({sim.metadata['rows']} rows, {sim.metadata['wall_time_s']:.1f} s)")
-    for line in report:
-        print(line)
-    return EXIT_OK
+        report = postprocess.after_run(sim, plots=not args.no_plots)
+        print(f"results in {sim.out}/ ({sim.metadata['rows']} rows, {sim.metadata['wall_time_s']:.1f} s)")
+        for line in report:
+            print(line)
+        return EXIT_OK
 
 
 def _run_study(sim, args) -> int:
@@ -126,6 +137,9 @@ def cmd_export_ssp(args) -> int:
         archive, skipped = ssp.export(scenario, fmus, out)
     except ScenarioError as error:
         print(f"error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as error:  # e.g. an --out that cannot be written
+        print(f"error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     print(f"wrote {archive}")
     for item in skipped:
@@ -203,14 +217,21 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("-v", "--verbose", action="store_true", help="show FMU log messages of every level")
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario: results CSV, metadata JSON, metrics and plots")
-    run.add_argument("scenario", help="a scenario file (.toml, or an SSP 1.0 archive .ssp), or the name "
-                                      "of one in --scenarios")
+    run.add_argument("scenario", help="a scenario file (.toml), an SSP 1.0 archive (.ssp), its .ssd or "
+                                      "unpacked folder, an OSP configuration (OspSystemStructure.xml or its "
+                                      "folder), or the name of a scenario in --scenarios")
     run.add_argument("--out", type=Path, default=None, help="results folder (default results/<scenario>)")
     run.add_argument("--fmus", type=Path, default=None,
                      help="folder that {fmus} in the scenario refers to (default: fmus/ beside scenarios/)")
     run.add_argument("--scenarios", type=Path, default=root / "scenarios", help="where named scenarios are")
     run.add_argument("--steering-step", type=float, default=None,
                      help="override the scenario's steering step (s)")
+    run.add_argument("--step", type=float, default=None,
+                     help="the base step (s): overrides a scenario's step, an SSP's FixedStepAlgorithm "
+                          "(needed where an SSP gives none) or an OSP BaseStepSize")
+    run.add_argument("--stop-time", type=float, default=None,
+                     help="the stop time (s): overrides a scenario's stop_time or an SSP's/OSP's (needed "
+                          "where it gives none, e.g. an OSP configuration without EndTime)")
     run.add_argument("--output-visibility", choices=("communication_point", "after_step"), default=None,
                      help="override when a slower component's outputs become visible: at its "
                           "communication points (default; libcosim too) or as soon as it has stepped (ecos)")

@@ -188,25 +188,15 @@ def _model_description_xml(interface, model_groups: list[Group]) -> str:
 
 
 def not_exported(scenario, sys) -> list[str]:
-    """What the OSP configuration cannot hold, each naming the scenario item at fault."""
-    skipped = []
-    for i, event in enumerate(scenario.events):
-        if event.time is not None and event.time > scenario.start_time:
-            skipped.append(f"events[{i}] at t = {event.time:g} s ({', '.join(event.set)}): OSP-IS has no "
-                           f"time events (only t0 values, as InitialValues)")
-        if event.when is not None:
-            skipped.append(f"events[{i}] (when {event.when.variable} ...): OSP-IS has no conditional events")
-    if scenario.variants:
-        skipped.append(f"variants ({', '.join(v.label for v in scenario.variants)}): export one case "
-                       f"(--variant, Scenario.with_variant)")
+    """What the OSP configuration cannot hold, each naming the scenario item at fault (the
+    items SSP cannot hold either are worded by cosim.ssp.not_exported)."""
+    from .ssp import not_exported as not_in_either
+    skipped = not_in_either(scenario, "OSP-IS")
     slow = [f"{n} ({m * scenario.step:g} s)" for n, m in sys.multiples.items() if m > 1]
     if slow and scenario.output_visibility != "communication_point":
         skipped.append(f"output_visibility {scenario.output_visibility!r} for {', '.join(slow)}: libcosim "
                        f"passes a slower component's outputs on at its communication points only (measured: "
                        f"as output_visibility 'communication_point'; ecos differs); set that to match")
-    if scenario.algorithm != "jacobi":
-        skipped.append(f"algorithm {scenario.algorithm!r}: OSP fixedStep is Jacobi (every component steps "
-                       f"from the same exchanged values)")
     for column, dotted, unit in scenario.logging.columns():
         if column != dotted or unit is not None:
             skipped.append(f"logging column {column!r} ({dotted}{' in ' + unit if unit else ''}): LogConfig "
@@ -218,23 +208,17 @@ def not_exported(scenario, sys) -> list[str]:
 
 def _copy_fmus(sys, folder: Path) -> dict:
     """Copy each distinct FMU into ``folder`` (a subfolder named after the component when
-    another FMU has the same file name or modelName); component -> path in the folder."""
-    placed: dict = {}  # resolved source -> destination
-    by_name: dict = {}  # file name / modelName -> resolved source
+    another FMU has the same file name or modelName: cosim.ssp.fmu_places); component ->
+    path in the folder. An FMU already there (``folder`` is its own folder) is not copied."""
+    from .ssp import fmu_places
     where = {}
-    for component in sys.order:
-        interface = sys.interfaces[component]
-        source = interface.path.resolve()
-        if source not in placed:
-            keys = (interface.path.name, f"model:{interface.model_name}")
-            clash = any(by_name.get(k, source) != source for k in keys)
-            destination = folder / (f"{component}/" if clash else "") / interface.path.name
-            destination.parent.mkdir(parents=True, exist_ok=True)
+    for component, (source, place) in fmu_places(sys, lambda c, file_name: f"{c}/{file_name}",
+                                                 model_names=True).items():
+        destination = folder / place
+        destination.parent.mkdir(parents=True, exist_ok=True)
+        if not (destination.exists() and destination.samefile(source)):
             shutil.copyfile(source, destination)
-            placed[source] = destination
-            for k in keys:
-                by_name.setdefault(k, source)
-        where[component] = placed[source]
+        where[component] = destination
     return where
 
 
@@ -243,17 +227,16 @@ def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
     OspSystemStructure.xml and the list of what could not be exported. Raises
     ScenarioError (naming the component and variable) for values OSP-IS cannot hold."""
     from . import system as system_mod
-    from .ssp import _value_text  # one spelling of typed values for SSP and OSP (xs:double, xs:boolean)
+    # shared with SSP: one spelling of typed values (xs:double, xs:boolean), the t0 values
+    from .ssp import _value_text, initial_values, t0_settings
     sys = system_mod.build(scenario, fmus_folder)
     skipped = not_exported(scenario, sys)
-    settings: dict = {}
-    for s in list(sys.parameters) + ([sys.steering] if sys.steering else []) + \
-            [x for tick, group in sys.events if tick == 0 for x in group]:
+    for s in t0_settings(sys):
         var = s.target.variable
         if var.type not in ("Real", "Integer", "Boolean", "String"):
             raise _error(f"{scenario.source or scenario.name}: {s.target.label} is {var.type}: an OSP-IS "
                                 f"InitialValue is Real, Integer, Boolean or String")
-        settings.setdefault(s.target.component, {})[var.name] = (var.type, s.value)
+    settings = initial_values(sys)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     fmu_at = _copy_fmus(sys, folder)
@@ -406,7 +389,10 @@ def _read_groups(path: Path) -> dict:
     def visit(element):
         name = element.get("name")
         variables = [v.get("ref") for v in _children(element, "Variable")]
-        nested = [c for c in element if _local(c.tag) != "Variable"]
+        nested = [c for c in element if isinstance(c.tag, str) and _local(c.tag) != "Variable"]
+        if not name or None in variables or any(not c.get("name") for c in nested):
+            raise _error(f"{path}: VariableGroups/{_local(element.tag)} {name!r}: a group or variable without "
+                         f"{'a name' if not name or any(not c.get('name') for c in nested) else 'a ref'}")
         found.setdefault(name, (variables, [c.get("name") for c in nested]))
         for c in nested:
             visit(c)
@@ -416,9 +402,11 @@ def _read_groups(path: Path) -> dict:
     return found
 
 
-def _expand(a: str, ga: str, b: str, gb: str, emds: dict, where: str) -> list:
+def _expand(a: str, ga: str, b: str, gb: str, emds: dict, where: str, depth: int = 0) -> list:
     """Pairs of variable names of a VariableGroupConnection, as libcosim pairs them
     (nested groups by position, then variables by position)."""
+    if depth > 50:
+        raise _error(f"{where}: groups {a}:{ga} and {b}:{gb} nest more than 50 deep (a group inside itself?)")
     for simulator, name in ((a, ga), (b, gb)):
         if simulator not in emds:
             raise _error(f"{where}: simulator {simulator!r} has no OspModelDescription "
@@ -433,16 +421,16 @@ def _expand(a: str, ga: str, b: str, gb: str, emds: dict, where: str) -> list:
                             f"({len(vb)} variables, {len(nb)} groups) differ in size")
     pairs = []
     for x, y in zip(na, nb):
-        pairs += _expand(a, x, b, y, emds, where)
+        pairs += _expand(a, x, b, y, emds, where, depth + 1)
     return pairs + [((a, x), (b, y)) for x, y in zip(va, vb)]
 
 
-def load(path, stop_time: Optional[float] = None):
+def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     """A Scenario from an OspSystemStructure.xml (or a folder holding one) of FMI 2.0
     co-simulation FMUs.
 
     Supported (OSP-IS 0.1, with libcosim's reading): StartTime, EndTime (or ``stop_time``),
-    BaseStepSize (libcosim's default 0.1 s if absent), Algorithm fixedStep, Simulators
+    BaseStepSize (or ``step``; libcosim's default 0.1 s if absent), Algorithm fixedStep, Simulators
     with local sources and stepSize, InitialValues, VariableConnection (directed by the
     variables' causalities; their ``causality`` and ``powerBond`` attributes are not
     needed), VariableGroupConnection (groups from the OspModelDescriptions, 1.0.0 or 1.0.1,
@@ -452,7 +440,11 @@ def load(path, stop_time: Optional[float] = None):
     master converts by units only). Refused, naming the element: Sum and VectorSum
     functions, SignalGroupConnection, the ecco algorithm, the pre-OSP-IS MSMI format
     (no version, VariableConnections/ScalarConnection). Logged: LogConfig.xml's
-    variables if the folder has one, else every output. Multi-rate semantics are
+    variables if the folder has one, else every output; its ``decimationFactor`` (per
+    simulator in libcosim; one for the whole result here) becomes logging.decimation: the
+    simulators' common factor, or the smallest where they differ (absent: 1). Malformed
+    elements (a missing child, value or attribute, a connection without two ends) are
+    refused as ScenarioError naming the file and the element. Multi-rate semantics are
     libcosim's: a slower simulator's outputs are passed on at its communication points
     (output_visibility 'communication_point'; libcosim's fixed_step_algorithm transfers a
     connection when the step counter is a multiple of both ends' decimation factors)."""
@@ -484,8 +476,9 @@ def load(path, stop_time: Optional[float] = None):
             raise _error(f"{where}: no EndTime (OSP-IS 0.1 has none; libcosim's 0.1.1 schema does): "
                                 f"give the stop time")
         stop_time = _number(end.text, f"{where}: EndTime")
-    step = _number(_child(root, "BaseStepSize").text, f"{where}: BaseStepSize") \
-        if _child(root, "BaseStepSize") is not None else 0.1
+    if step is None:
+        step = _number(_child(root, "BaseStepSize").text, f"{where}: BaseStepSize") \
+            if _child(root, "BaseStepSize") is not None else 0.1
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", base.name.removesuffix("_osp"))[:100] or "osp"
     data = {"name": name if name not in (".", "..") else "osp", "start_time": start, "stop_time": stop_time,
             "step": step, "output_visibility": "communication_point",  # libcosim's multi-rate semantics
@@ -493,10 +486,16 @@ def load(path, stop_time: Optional[float] = None):
             "logging": {"variables": []}}
     interfaces, emds, order = {}, {}, []
     simulators = _child(root, "Simulators")
-    for simulator in (simulators if simulators is not None else []):
+    for i, simulator in enumerate(_children(simulators, "Simulator") if simulators is not None else []):
         component = simulator.get("name")
-        at = f"{where}: Simulator {component!r}"
-        fmu = _source_path(simulator.get("source", ""), base, at)
+        at = f"{where}: Simulator {component!r}" if component else f"{where}: Simulators[{i}]"
+        if not component:
+            raise _error(f"{at}: has no name")
+        if component in interfaces:
+            raise _error(f"{at}: a second Simulator of that name")
+        if not simulator.get("source"):
+            raise _error(f"{at}: has no source (the FMU)")
+        fmu = _source_path(simulator.get("source"), base, at)
         try:
             interface = model_description.read(fmu)
         except model_description.FmuError as error:
@@ -507,16 +506,24 @@ def load(path, stop_time: Optional[float] = None):
         if simulator.get("stepSize") is not None:
             entry["step"] = _number(simulator.get("stepSize"), f"{at}: stepSize")
         values = _child(simulator, "InitialValues")
-        for initial in (values if values is not None else []):
-            typed = list(initial)[0]
-            kind, text = _local(typed.tag), typed.get("value")
+        for k, initial in enumerate(_children(values, "InitialValue") if values is not None else []):
+            variable_name = initial.get("variable")
+            here = f"{at}: InitialValue {variable_name!r}" if variable_name else f"{at}: InitialValues[{k}]"
+            if not variable_name:
+                raise _error(f"{here}: has no variable attribute")
+            typed = [c for c in initial if isinstance(c.tag, str)]
+            if len(typed) != 1:
+                raise _error(f"{here}: needs one Real, Integer, Boolean or String element, has {len(typed)}")
+            kind, text = _local(typed[0].tag), typed[0].get("value")
+            if text is None:
+                raise _error(f"{here}: {kind} has no value attribute")
             try:
-                value = {"Real": float, "Integer": int, "Boolean": lambda v: v.strip() in ("true", "1"),
+                value = {"Real": float, "Integer": int, "Boolean": lambda v: {"true": True, "1": True, "false": False,
+                                                                              "0": False}[v.strip()],
                          "String": str}[kind](text)
-            except (KeyError, ValueError):
-                raise _error(f"{at}: InitialValue {initial.get('variable')!r}: {kind} {text!r} "
-                                    f"is not a Real, Integer, Boolean or String value") from None
-            entry["parameters"][initial.get("variable")] = value
+            except (KeyError, ValueError, TypeError, AttributeError):
+                raise _error(f"{here}: {kind} {text!r} is not a Real, Integer, Boolean or String value") from None
+            entry["parameters"][variable_name] = value
         data["components"][component] = entry
         # libcosim: <modelName>_OspModelDescription.xml beside the configuration; osp-validator
         # and ospx: <FMU file name>_OspModelDescription.xml beside the FMU or the configuration
@@ -528,6 +535,8 @@ def load(path, stop_time: Optional[float] = None):
     data["order"] = order
 
     def variable(simulator: str, name: str, at: str):
+        if not simulator or not name:
+            raise _error(f"{at}: an end without {'a simulator' if not simulator else 'a name'} attribute")
         if simulator not in interfaces:
             raise _error(f"{at}: no simulator {simulator!r} (simulators: {', '.join(order)})")
         try:
@@ -547,7 +556,13 @@ def load(path, stop_time: Optional[float] = None):
     connections = list(connections) if connections is not None else []
     for i, element in enumerate(connections):
         kind, at = _local(element.tag), f"{where}: Connections[{i}] ({_local(element.tag)})"
-        ends = [(e.get("simulator"), e.get("name")) for e in element if _local(e.tag) in ("Variable", "VariableGroup")]
+        end_tag = {"VariableConnection": "Variable", "VariableGroupConnection": "VariableGroup"}.get(kind)
+        ends = [(e.get("simulator"), e.get("name")) for e in _children(element, end_tag)] if end_tag else []
+        if end_tag and len(ends) != 2:
+            raise _error(f"{at}: needs two {end_tag} ends, has {len(ends)}")
+        for simulator, name in ends:
+            if not simulator or not name:
+                raise _error(f"{at}: a {end_tag} without {'a simulator' if not simulator else 'a name'} attribute")
         if kind == "VariableConnection":
             connect(ends[0], ends[1], at)
         elif kind == "VariableGroupConnection":
@@ -556,6 +571,14 @@ def load(path, stop_time: Optional[float] = None):
                 connect(x, y, at)
         elif kind == "SignalGroupConnection":
             raise _error(f"{at}: signal groups (VectorSum functions) are not supported by this master")
+        elif kind == "SignalConnection":
+            signals, variables = _children(element, "Signal"), _children(element, "Variable")
+            if len(signals) != 1 or len(variables) != 1:
+                raise _error(f"{at}: needs one Signal and one Variable, has {len(signals)} and {len(variables)}")
+            for end, keys in ((signals[0], ("function", "name")), (variables[0], ("simulator", "name"))):
+                missing = [k for k in keys if not end.get(k)]
+                if missing:
+                    raise _error(f"{at}: a {_local(end.tag)} without a {missing[0]} attribute")
     transforms = []
     functions = _child(root, "Functions")
     for function in (functions if functions is not None else []):
@@ -563,6 +586,8 @@ def load(path, stop_time: Optional[float] = None):
         at = f"{where}: Functions/{kind} {fname!r}"
         if kind != "LinearTransformation":
             raise _error(f"{at}: only LinearTransformation functions are supported by this master")
+        if not fname:
+            raise _error(f"{at}: has no name")
         signal_ends = {}
         for element in connections:
             if _local(element.tag) != "SignalConnection":
@@ -578,13 +603,21 @@ def load(path, stop_time: Optional[float] = None):
         data["connections"].append({"from": source, "to": target})
         transforms.append((source, target, _number(function.get("factor", "1"), f"{at}: factor"),
                            _number(function.get("offset", "0"), f"{at}: offset"), at))
-    data["logging"]["variables"] = _logged(base, interfaces, order)
+    named = {f.get("name") for f in (functions if functions is not None else [])}
+    for i, element in enumerate(connections):
+        signal = _child(element, "Signal") if _local(element.tag) == "SignalConnection" else None
+        if signal is not None and signal.get("function") not in named:
+            raise _error(f"{where}: Connections[{i}] (SignalConnection): no function {signal.get('function')!r} "
+                         f"(Functions: {', '.join(sorted(n for n in named if n)) or 'none'})")
+    data["logging"]["variables"], data["logging"]["decimation"] = _logged(base, interfaces, order)
     scenario = from_dict(data, where)
     built = system_mod.build(scenario)
     derived = {(f"{l.source.component}.{l.source.variable.name}", f"{l.target.component}.{l.target.variable.name}"):
                l.convert for l in built.links}
     for source, target, factor, offset, at in transforms:
-        convert = derived[source, target]
+        convert = derived.get((source, target))
+        if convert is None:  # the pair is also a plain connection: the master keeps one link per input
+            raise _error(f"{at}: {source} -> {target} is connected twice (also without the function)")
         if abs(convert.factor - factor) > 1e-12 * abs(factor) or abs(convert.offset - offset) > 1e-12:
             raise _error(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
                                 f"conversion of the variables' units ({convert.factor}, {convert.offset}); "
@@ -598,20 +631,36 @@ def load(path, stop_time: Optional[float] = None):
     return scenario
 
 
-def _logged(base: Path, interfaces: dict, order: list) -> list:
+def _logged(base: Path, interfaces: dict, order: list) -> tuple[list, int]:
+    """The logged variables and the decimation of LogConfig.xml (the simulators' common
+    decimationFactor, else the smallest; 1 where absent); every output, 1 without one."""
     log = base / LOG_FILE
     if log.is_file():
         try:
             root = ET.parse(log).getroot()
         except ET.ParseError as error:
             raise _error(f"{log}: not XML: {error}") from None
-        names = []
-        for simulator in _children(root, "simulator"):
-            for var in _children(simulator, "variable"):
-                names.append(f"{simulator.get('name')}.{var.get('name')}")
+        names, factors = [], []
+        for i, simulator in enumerate(_children(root, "simulator")):
+            name = simulator.get("name")
+            at = f"{log}: simulator {name!r}" if name else f"{log}: simulator[{i}]"
+            if not name:
+                raise _error(f"{at}: has no name")
+            text = simulator.get("decimationFactor", "1")
+            try:
+                factor = int(text)
+            except ValueError:
+                factor = 0
+            if factor < 1:
+                raise _error(f"{at}: decimationFactor {text!r} is not a whole number >= 1")
+            factors.append(factor)
+            for k, var in enumerate(_children(simulator, "variable")):
+                if not var.get("name"):
+                    raise _error(f"{at}: variable[{k}] has no name")
+                names.append(f"{name}.{var.get('name')}")
         if names:
-            return names
-    return [f"{c}.{v.name}" for c in order for v in interfaces[c].variables.values() if v.causality == "output"]
+            return names, min(factors)
+    return [f"{c}.{v.name}" for c in order for v in interfaces[c].variables.values() if v.causality == "output"], 1
 
 
 # ----------------------------------------------------------------------------- CLI
@@ -631,6 +680,9 @@ def cmd_export_osp(args) -> int:
         structure, skipped = export(scenario, fmus, args.out or Path(f"{scenario.name}_osp"))
     except ScenarioError as error:
         print(f"error: {error}", file=_sys.stderr)
+        return 2
+    except OSError as error:  # e.g. an --out that cannot be created or written
+        print(f"error: {error.filename or ''}: {error.strerror or error}", file=_sys.stderr)
         return 2
     print(f"wrote {structure} (run it: nfad run {structure.parent}, or cosim run {structure.parent})")
     for item in skipped:

@@ -10,11 +10,20 @@ automatic unit conversion otherwise, so a unit-converting importer such as OMSim
 would convert twice; libcosim and ecos apply the transformation alone), and the OSP annotations
 ``FixedStepAlgorithm`` (base step) and ``StepSizeHint`` (each component's step), so
 that multi-rate survives (when a slower component's outputs become visible is the
-engine's choice: docs/engines.md). Events after t0, logging and metrics have no SSP form and
-are not exported (the export says so).
+engine's choice: docs/engines.md). Events after t0, conditional events, variants and
+Gauss-Seidel have no SSP form and are listed as not exported (logging and metrics are
+the importer's business). Two different FMUs with the same file name are placed as
+``resources/<component>.fmu``.
+
+Shared with cosim/osp.py: ``t0_settings``/``initial_values`` (what is applied at t0),
+``not_exported`` (the items neither form holds, in one wording) and ``fmu_places``
+(where each distinct FMU goes when file names clash).
 """
 from __future__ import annotations
 
+import atexit
+import contextlib
+import shutil
 import tempfile
 import zipfile
 from pathlib import Path
@@ -49,31 +58,87 @@ def _value_text(vtype: str, value) -> str:
     return str(value)
 
 
-def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[str]]:
-    """Write ``archive`` (.ssp); return it and the list of what could not be exported."""
-    sys = system_mod.build(scenario, fmus_folder)
+def t0_settings(sys) -> list:
+    """The Settings applied at t0, in the order they are applied (a later one wins): the
+    parameters, the steering step and the t0 events."""
+    return list(sys.parameters) + ([sys.steering] if sys.steering else []) + \
+        [x for tick, group in sys.events if tick == 0 for x in group]
+
+
+def initial_values(sys) -> dict:
+    """component -> {variable: (FMI type, value)} of ``t0_settings`` (the last one wins)."""
+    settings: dict = {}
+    for s in t0_settings(sys):
+        settings.setdefault(s.target.component, {})[s.target.variable.name] = (s.target.variable.type, s.value)
+    return settings
+
+
+def not_exported(scenario, form: str) -> list[str]:
+    """What neither an SSP nor an OSP-IS configuration holds, each naming the scenario
+    item at fault (``form``: 'SSP' or 'OSP-IS', for the wording)."""
     skipped = []
-    if any(tick > 0 for tick, _ in sys.events):
-        skipped.append("events after t0 (SSP has no time events)")
-    if sys.triggers:
-        skipped.append("conditional events")
+    for i, event in enumerate(scenario.events):
+        if event.time is not None and event.time > scenario.start_time:
+            skipped.append(f"events[{i}] at t = {event.time:g} s ({', '.join(event.set)}): {form} has no "
+                           f"time events (only t0 values, as {'InitialValues' if form == 'OSP-IS' else 'parameter sets'})")
+        if event.when is not None:
+            skipped.append(f"events[{i}] (when {event.when.variable} ...): {form} has no conditional events")
     if scenario.variants:
-        skipped.append("variants (export one case with Scenario.with_variant)")
+        skipped.append(f"variants ({', '.join(v.label for v in scenario.variants)}): export one case "
+                       f"(--variant, Scenario.with_variant)")
     if scenario.algorithm != "jacobi":
-        skipped.append(f"algorithm {scenario.algorithm!r} (OSP FixedStepAlgorithm is Jacobi-like)")
+        skipped.append(f"algorithm {scenario.algorithm!r}: OSP fixedStep is Jacobi (every component steps "
+                       f"from the same exchanged values)")
+    return skipped
+
+
+def fmu_places(sys, clash_place, model_names: bool = False) -> dict:
+    """component -> (resolved source FMU, relative POSIX destination) for every component:
+    one destination per distinct FMU, named after its file, or ``clash_place(component,
+    file name)`` where a different FMU already has that file name (or that modelName, if
+    ``model_names``: the OSP model descriptions are named after it) or destination."""
+    placed: dict = {}  # resolved source -> destination
+    owner: dict = {}  # file name / modelName / destination -> resolved source
+    where = {}
+    for component in sys.order:
+        interface = sys.interfaces[component]
+        source = interface.path.resolve()
+        if source not in placed:
+            keys = [interface.path.name] + ([f"model:{interface.model_name}"] if model_names else [])
+            destination = interface.path.name
+            if any(owner.get(k, source) != source for k in keys):
+                destination = clash_place(component, interface.path.name)
+                stem, suffix, n = destination.removesuffix(".fmu"), ".fmu" if destination.endswith(".fmu") else "", 2
+                while owner.get(destination, source) != source:
+                    destination, n = f"{stem}_{n}{suffix}", n + 1
+            placed[source] = destination
+            for k in keys + [destination]:
+                owner.setdefault(k, source)
+        where[component] = (source, placed[source])
+    return where
+
+
+def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[str]]:
+    """Write ``archive`` (.ssp); return it and the list of what could not be exported.
+    Refuses (ScenarioError) an archive path that is one of the component FMUs."""
+    sys = system_mod.build(scenario, fmus_folder)
+    archive = Path(archive)
+    for name in sys.order:
+        if archive.resolve() == sys.interfaces[name].path.resolve():
+            raise ScenarioError(f"{archive}: is the FMU of component {name!r}: write the archive elsewhere")
+    skipped = not_exported(scenario, "SSP")
     root = ET.Element(_q("ssd", "SystemStructureDescription"), {"version": "1.0", "name": scenario.name})
     system = ET.SubElement(root, _q("ssd", "System"), {"name": scenario.name,
                                                        "description": scenario.description})
     elements = ET.SubElement(system, _q("ssd", "Elements"))
-    settings: dict = {}
-    for s in list(sys.parameters) + ([sys.steering] if sys.steering else []) + \
-            [x for tick, group in sys.events if tick == 0 for x in group]:
-        settings.setdefault(s.target.component, {})[s.target.variable.name] = (s.target.variable.type, s.value)
+    settings = initial_values(sys)
     files = {}
+    places = fmu_places(sys, lambda component, file_name: f"{component}.fmu")
     for name in sys.order:
         interface = sys.interfaces[name]
-        source = f"resources/{interface.path.name}"
-        files[source] = interface.path
+        fmu, place = places[name]
+        source = f"resources/{place}"
+        files[source] = fmu
         component = ET.SubElement(elements, _q("ssd", "Component"),
                                   {"name": name, "source": source, "type": "application/x-fmu-sharedlibrary"})
         connectors = ET.SubElement(component, _q("ssd", "Connectors"))
@@ -111,7 +176,6 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
     annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP})
     algorithm = ET.SubElement(annotation, _q("osp", "Algorithm"))
     ET.SubElement(algorithm, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(scenario.step)})
-    archive = Path(archive)
     archive.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("SystemStructure.ssd", ET.tostring(root, encoding="unicode", xml_declaration=True))
@@ -275,7 +339,46 @@ def load(archive, work_dir=None, output_visibility: str = "communication_point",
 
     SSP does not say when a slower component's outputs become visible; engines differ
     (libcosim: at its communication points, like this master's default; ecos: as soon as
-    it has stepped): ``output_visibility`` chooses (docs/engines.md)."""
+    it has stepped): ``output_visibility`` chooses (docs/engines.md).
+
+    An archive is unpacked into ``work_dir`` (the caller's: kept) or, without one, into a
+    fresh ``cosim_ssp_*`` temporary folder that is removed when the load fails and at
+    interpreter exit otherwise (the scenario's FMUs live there). ``loaded`` removes it
+    on leaving its ``with`` block instead."""
+    made = None
+    archive = Path(archive)
+    if work_dir is None and archive.is_file() and archive.suffix.lower() != ".ssd":
+        made = work_dir = tempfile.mkdtemp(prefix="cosim_ssp_")
+    try:
+        scenario = _load(archive, work_dir, output_visibility, step, stop_time, parameter_set)
+    except BaseException:
+        if made is not None:
+            shutil.rmtree(made, ignore_errors=True)
+        raise
+    if made is not None:
+        _UNPACKED.append(made)
+    return scenario
+
+
+_UNPACKED: list = []  # temporary folders load() unpacked into (no work_dir): removed at exit
+
+
+@atexit.register
+def _remove_unpacked() -> None:
+    while _UNPACKED:
+        shutil.rmtree(_UNPACKED.pop(), ignore_errors=True)
+
+
+@contextlib.contextmanager
+def loaded(archive, **options):
+    """``load`` into a temporary folder that is removed on leaving the ``with`` block
+    (``nfad run X.ssp`` runs so): ``with ssp.loaded(path) as scenario: ...``."""
+    with tempfile.TemporaryDirectory(prefix="cosim_ssp_") as work:
+        yield load(archive, work_dir=work, **options)
+
+
+def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float], stop_time: Optional[float],
+          parameter_set: Optional[str]) -> Scenario:
     from . import model_description
     archive = Path(archive)
     where = str(archive)
@@ -286,7 +389,8 @@ def load(archive, work_dir=None, output_visibility: str = "communication_point",
     elif archive.suffix.lower() == ".ssd":
         folder, ssd = archive.parent, archive
     else:
-        folder = Path(work_dir or tempfile.mkdtemp(prefix="cosim_ssp_"))
+        folder = Path(work_dir)
+        folder.mkdir(parents=True, exist_ok=True)
         try:
             with zipfile.ZipFile(archive) as z:
                 for member in z.namelist():

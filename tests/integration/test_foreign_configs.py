@@ -329,3 +329,26 @@ def test_what_this_master_cannot_run_in_an_osp_configuration_is_refused(fmus, tm
     structure.write_text(structure.read_text().replace("ecco", "fixedStep"))
     with pytest.raises(scenario_mod.ScenarioError, match=r"Simulator 'ship'.*model exchange only"):
         osp.load(folder)
+
+
+# ----------------------------------------------------------------------------- nfad run
+
+def test_nfad_run_routes_ssd_files_and_ssp_folders_with_step_and_stop_time(fmus, tmp_path, capsys):
+    """`nfad run` reads an .ssd and an unpacked SSP folder with ssp.load; --step gives the
+    base step an SSP lacks (FMPy's form), --stop-time shortens the run."""
+    from cosim import cli
+    folder = stage("libcosim_c_pid", fmus, tmp_path)
+    options = ["--stop-time", "10", "-q", "--no-plots"]
+    assert cli.main(["run", str(folder), "--out", str(tmp_path / "a")] + options) == 0
+    assert cli.main(["run", str(folder / "SystemStructure.ssd"), "--out", str(tmp_path / "b")] + options) == 0
+    a, b = (read_csv(next((tmp_path / x).glob("*.csv"))) for x in "ab")
+    assert len(a["time"]) == 101 and a["time"][-1] == pytest.approx(10.0)
+    assert_identical(a, b, list(a))
+    fmpy_archive = stage("fmpy_c_pid", fmus, tmp_path, archive=True)
+    capsys.readouterr()
+    assert cli.main(["run", str(fmpy_archive), "--out", str(tmp_path / "c")] + options) == 2
+    assert "no base step" in capsys.readouterr().err
+    assert cli.main(["run", str(fmpy_archive), "--step", "0.1", "--out", str(tmp_path / "c")] + options) == 0
+    assert len(read_csv(next((tmp_path / "c").glob("*.csv")))["time"]) == 101
+    config = stage("demo_cases_current", fmus, tmp_path) / "config"  # no EndTime: --stop-time gives it
+    assert cli.main(["run", str(config), "--out", str(tmp_path / "d")] + options) == 0

@@ -246,3 +246,144 @@ def test_cli_exports_and_runs_an_osp_configuration(fmus, tmp_path):
     broken = tmp_path / "broken.xml"
     broken.write_text("<OspSystemStructure")
     assert cli.main(["run", str(broken), "-q", "--no-plots"]) == 2
+
+
+# ----------------------------------------------------------------------------- review fixes
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: re.sub(r'(<InitialValue variable="mode">)\s*<String value="nfad" />', r"\1", t),
+     r"OspSystemStructure.xml: Simulator 'autopilot': InitialValue 'mode': needs one Real, Integer, Boolean or "
+     r"String element, has 0"),
+    (lambda t: t.replace('<Real value="8.0" />', "<Real />"),
+     r"OspSystemStructure.xml: Simulator 'autopilot': InitialValue 'steering_step': Real has no value attribute"),
+    (lambda t: t.replace('<String value="nfad" />', "<String />"), r"InitialValue 'mode': String has no value"),
+    (lambda t: t.replace('<Real value="8.0" />', '<Boolean value="yes" />'),
+     r"InitialValue 'steering_step': Boolean 'yes' is not"),
+    (lambda t: t.replace('<InitialValue variable="mode">', "<InitialValue>"),
+     r"Simulator 'autopilot': InitialValues\[0\]: has no variable attribute"),
+    (lambda t: t.replace('<Variable simulator="ship" name="yaw_rate" />', ""),
+     r"OspSystemStructure.xml: Connections\[\d+\] \(VariableConnection\): needs two Variable ends, has 1"),
+    (lambda t: re.sub(r'<VariableGroup simulator="ship" name="current_velocity" />', "", t),
+     r"Connections\[\d+\] \(VariableGroupConnection\): needs two VariableGroup ends, has 1"),
+    (lambda t: t.replace('<Variable simulator="ship" name="yaw_rate" />', '<Variable simulator="ship" />'),
+     r"Connections\[\d+\] \(VariableConnection\): a Variable without a name attribute"),
+    (lambda t: t.replace('source="ShipPlant.fmu"', ""), r"Simulator 'ship': has no source"),
+    (lambda t: t.replace('name="ship" source=', "source="), r"Simulators\[\d\]: has no name"),
+])
+def test_malformed_elements_are_refused_naming_the_file_and_element(fmus, tmp_path, edit, message):
+    structure, text = _exported(fmus, tmp_path, with_current())
+    changed = edit(text)
+    assert changed != text
+    structure.write_text(changed)
+    with pytest.raises(scenario_mod.ScenarioError, match=message):
+        osp.load(structure)
+
+
+def _deletions(root):
+    """Every configuration with one element, one attribute or one text of ``root`` removed."""
+    import copy
+    elements = list(root.iter())
+    for index, element in enumerate(elements):
+        items = [("element", None)] if index else []
+        items += [("attribute", a) for a in element.attrib] + ([("text", None)] if (element.text or "").strip() else [])
+        for kind, name in items:
+            mutated = copy.deepcopy(root)
+            target = list(mutated.iter())[index]
+            if kind == "element":
+                parent = next(p for p in mutated.iter() if target in list(p))
+                parent.remove(target)
+            elif kind == "attribute":
+                del target.attrib[name]
+            else:
+                target.text = None
+            yield f"{kind} {name or ''} of <{element.tag.rpartition('}')[2]}> #{index}", mutated
+
+
+def test_any_one_deletion_from_an_exported_configuration_loads_or_is_a_scenario_error(fmus, tmp_path):
+    """Remove one element, attribute or text at a time from every file of an exported
+    configuration (the structure with groups and functions, LogConfig.xml, an
+    OspModelDescription): osp.load gives a Scenario or a ScenarioError, nothing else."""
+    cases = {"current": with_current(20.0), "c_ship": c_ship_case(20.0)}
+    checked = 0
+    for label, case in cases.items():
+        structure, _ = osp.export(case, fmus, tmp_path / label)
+        files = [structure, structure.parent / osp.LOG_FILE]
+        files += sorted(structure.parent.glob("*_OspModelDescription.xml"))[:2]
+        for path in files:
+            original = path.read_bytes()
+            for what, mutated in _deletions(ET.fromstring(original)):
+                path.write_text(ET.tostring(mutated, encoding="unicode"))
+                try:
+                    osp.load(structure)
+                except scenario_mod.ScenarioError:
+                    pass
+                except Exception as error:  # noqa: BLE001 - the point of the test
+                    pytest.fail(f"{label} {path.name}: {what}: {type(error).__name__}: {error}")
+                checked += 1
+            path.write_bytes(original)
+    assert checked > 200
+
+
+def test_log_config_decimation_survives_a_round_trip(fmus, tmp_path):
+    data = course_change(20.0).model_dump(mode="python", by_alias=True, exclude={"source"})
+    data["logging"]["decimation"] = 5
+    structure, _ = osp.export(scenario_mod.from_dict(data, "decimated"), fmus, tmp_path / "cfg")
+    assert osp.load(structure).logging.decimation == 5
+    log = structure.parent / osp.LOG_FILE
+    text = log.read_text()
+    log.write_text(text.replace('decimationFactor="5"', 'decimationFactor="3"', 1))
+    assert osp.load(structure).logging.decimation == 3  # simulators disagree: the smallest
+    log.write_text(text.replace('decimationFactor="5"', 'decimationFactor="x"', 1))
+    with pytest.raises(scenario_mod.ScenarioError, match=r"LogConfig.xml: simulator '\w+': decimationFactor 'x'"):
+        osp.load(structure)
+
+
+def test_export_into_the_fmus_folder_and_an_out_that_cannot_be_made(fmus, tmp_path, capsys):
+    own = tmp_path / "fmus"
+    own.mkdir()
+    for fmu in fmus.glob("*.fmu"):
+        shutil.copyfile(fmu, own / fmu.name)
+    before = {p.name: p.read_bytes() for p in own.glob("*.fmu")}
+    assert cli.main(["export-osp", "course_change", "--fmus", str(own), "--out", str(own)]) == 0
+    assert {p.name: p.read_bytes() for p in own.glob("*.fmu")} == before  # not copied onto themselves
+    assert (own / "OspSystemStructure.xml").is_file()
+    assert osp.load(own, stop_time=5.0).components["ship"].fmu == str(own / "ShipPlant.fmu")
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    capsys.readouterr()
+    assert cli.main(["export-osp", "course_change", "--fmus", str(own), "--out", str(blocker / "cfg")]) == 2
+    assert str(blocker) in capsys.readouterr().err
+
+
+def test_cli_run_step_and_stop_time_reach_the_osp_importer_and_toml_scenarios(fmus, tmp_path, capsys):
+    structure, _ = osp.export(course_change(), fmus, tmp_path / "cfg")
+    assert cli.main(["run", str(structure.parent), "--stop-time", "20", "--step", "0.05",
+                     "--out", str(tmp_path / "a"), "-q", "--no-plots"]) == 0
+    rows = read_csv(next((tmp_path / "a").glob("*.csv")))
+    assert len(rows["time"]) == 401 and rows["time"][-1] == pytest.approx(20.0)
+    assert cli.main(["run", "course_change", "--fmus", str(fmus), "--stop-time", "20",
+                     "--out", str(tmp_path / "b"), "-q", "--no-plots"]) == 0
+    assert len(read_csv(tmp_path / "b" / "course_change.csv")["time"]) == 201
+    capsys.readouterr()
+    assert cli.main(["run", "course_change", "--fmus", str(fmus), "--stop-time", "-1", "-q", "--no-plots"]) == 2
+    assert "key 'stop_time'" in capsys.readouterr().err
+    assert cli.main(["run", "course_change", "--fmus", str(fmus), "--step", "0.0", "-q", "--no-plots"]) == 2
+    assert "key 'step'" in capsys.readouterr().err
+
+
+def test_ssp_and_osp_exports_share_the_t0_values_and_the_not_exported_wording(fmus, tmp_path):
+    from cosim import ssp, system as system_mod
+    sc = course_change(events=[{"time": 0.0, "set": {"autopilot.heading_setpoint": 0.5}},
+                               {"time": 100.0, "set": {"autopilot.heading_setpoint": 0.2}}])
+    structure, osp_skipped = osp.export(sc, fmus, tmp_path / "cfg")
+    archive, ssp_skipped = ssp.export(sc, fmus, tmp_path / "cc.ssp")
+    event = [s for s in osp_skipped if s.startswith("events[1]")]
+    assert event and [s.replace("OSP-IS", "SSP").replace("InitialValues", "parameter sets") for s in event] == \
+        [s for s in ssp_skipped if s.startswith("events[1]")]
+    initial = {iv.get("variable"): next(iter(iv)).get("value") for iv in ET.parse(structure).getroot().findall(
+        "s:Simulators/s:Simulator[@name='autopilot']/s:InitialValues/s:InitialValue", NS)}
+    ssv = ET.fromstring(zipfile.ZipFile(archive).read("resources/autopilot.ssv"))
+    ssv_ns = {"ssv": ssp.NS["ssv"]}
+    assert initial == {p.get("name"): next(iter(p)).get("value") for p in ssv.findall("ssv:Parameters/ssv:Parameter", ssv_ns)}
+    assert initial["heading_setpoint"] == "0.5"
+    assert ssp.initial_values(system_mod.build(sc, fmus))["autopilot"]["heading_setpoint"] == ("Real", 0.5)
