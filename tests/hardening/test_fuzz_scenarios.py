@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import re
 from pathlib import Path
 
@@ -30,8 +31,13 @@ from tests.master.conftest import loop_dict, ship_alone_dict, to_toml, write_tom
 
 from .conftest import nfad, nfad_inline
 
-FUZZ = settings(max_examples=150, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-FEW = settings(max_examples=8, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# CI runs a fixed set of examples (derandomize: the same every run, no flaky CI); set
+# NFAD_FUZZ_RANDOM=1 to explore new ones (what found the bugs listed in the notes)
+_FIXED = os.environ.get("NFAD_FUZZ_RANDOM") is None
+FUZZ = settings(max_examples=150, deadline=None, database=None, derandomize=_FIXED,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
+FEW = settings(max_examples=8, deadline=None, database=None, derandomize=_FIXED,
+               suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 # tokens at least one of which every ScenarioError message must contain (a key or a component)
 KEY_TOKENS = ("key '", "components.", "connections[", "events[", "logging.", "metrics.", "steering",
@@ -239,7 +245,8 @@ def check_scenario_error(error: ScenarioError, source: str, data: dict) -> None:
     text = str(error)
     assert text.strip(), "empty ScenarioError message"
     assert source in text, f"the message does not name the source {source!r}: {text!r}"
-    components = [name for name in (data.get("components") or {}) if isinstance(name, str) and name]
+    given = data.get("components")
+    components = [name for name in given if isinstance(name, str) and name] if isinstance(given, dict) else []
     assert text.startswith(source), f"the message does not start with the source: {text!r}"
     # one problem a line, each starting with the source (a line not starting with it is
     # the rest of a problem whose quoted user text held a line break)
