@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import csv
 import importlib
-import json
 import logging
 import sys
 from pathlib import Path
@@ -121,30 +120,35 @@ def _run_study(sim, args) -> int:
     return EXIT_OK
 
 
-def cmd_export_ssp(args) -> int:
-    from . import ssp
+def run_export(args, write, default_out: str, hint=None) -> int:
+    """The body of every export command: the scenario named by ``args.scenario`` (or its
+    variant ``args.variant``), the FMU folder, ``write(scenario, fmus, out) ->
+    (written, skipped)``, and the report; bad input (exit 2) names what is at fault."""
     from .scenario import ScenarioError, load
     try:
         scenario = load(_scenario_path(args.scenario, args.scenarios))
-        if args.variant is not None:
+        if getattr(args, "variant", None) is not None:
             labels = [v.label for v in scenario.variants]
             if args.variant not in labels:
-                print(f"error: no variant {args.variant!r} (variants: {labels})", file=sys.stderr)
-                return EXIT_BAD_INPUT
+                raise ScenarioError(f"{scenario.source}: no variant {args.variant!r} (variants: {labels})")
             scenario = scenario.with_variant(scenario.variants[labels.index(args.variant)])
         fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
-        out = args.out or Path(f"{scenario.name}.ssp")
-        archive, skipped = ssp.export(scenario, fmus, out)
+        written, skipped = write(scenario, fmus, args.out or Path(default_out.format(name=scenario.name)))
     except ScenarioError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except OSError as error:  # e.g. an --out that cannot be written
+    except OSError as error:  # e.g. an --out that cannot be created or written
         print(f"error: {error.filename or ''}: {error.strerror or error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(f"wrote {archive}")
+    print(f"wrote {written}" + (f" ({hint(written)})" if hint else ""))
     for item in skipped:
         print(f"  not exported: {item}")
     return EXIT_OK
+
+
+def cmd_export_ssp(args) -> int:
+    from . import ssp
+    return run_export(args, ssp.export, "{name}.ssp")
 
 
 def cmd_list(args) -> int:

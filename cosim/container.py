@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys as _sys
 import tempfile
 import uuid
 import zipfile
@@ -538,31 +537,10 @@ def _exposure_arg(items: Optional[list]) -> Exposure:
 
 
 def cmd_export_container(args) -> int:
-    from .cli import EXIT_BAD_INPUT, EXIT_OK, _scenario_path
-    from .scenario import load
-    try:
-        scenario = load(_scenario_path(args.scenario, args.scenarios))
-        if args.variant is not None:
-            labels = [v.label for v in scenario.variants]
-            if args.variant not in labels:
-                print(f"error: no variant {args.variant!r} (variants: {labels})", file=_sys.stderr)
-                return EXIT_BAD_INPUT
-            scenario = scenario.with_variant(scenario.variants[labels.index(args.variant)])
-        fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
-        out = args.out or Path(f"{scenario.name}_container.fmu")
-        fmu, skipped = export(scenario, fmus, out, inputs=_exposure_arg(args.input),
-                              outputs=_exposure_arg(args.output), parallel_do_step=args.parallel,
-                              exchange=args.exchange)
-    except ScenarioError as error:
-        print(f"error: {error}", file=_sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as error:  # e.g. an --out that cannot be written
-        print(f"error: {error.filename or ''}: {error.strerror or error}", file=_sys.stderr)
-        return EXIT_BAD_INPUT
-    print(f"wrote {fmu}")
-    for item in skipped:
-        print(f"  not exported: {item}")
-    return EXIT_OK
+    from .cli import run_export
+    return run_export(args, lambda scenario, fmus, out: export(
+        scenario, fmus, out, inputs=_exposure_arg(args.input), outputs=_exposure_arg(args.output),
+        parallel_do_step=args.parallel, exchange=args.exchange), "{name}_container.fmu")
 
 
 def add_parser(sub, root: Path) -> None:

@@ -666,36 +666,9 @@ def _logged(base: Path, interfaces: dict, order: list) -> tuple[list, int]:
 # ----------------------------------------------------------------------------- CLI
 
 def cmd_export_osp(args) -> int:
-    import sys as _sys
-    from .scenario import ScenarioError, load as load_scenario
-    try:
-        scenario = load_scenario(_scenario_file(args.scenario, args.scenarios))
-        if args.variant is not None:
-            labels = [v.label for v in scenario.variants]
-            if args.variant not in labels:
-                print(f"error: no variant {args.variant!r} (variants: {labels})", file=_sys.stderr)
-                return 2
-            scenario = scenario.with_variant(scenario.variants[labels.index(args.variant)])
-        fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
-        structure, skipped = export(scenario, fmus, args.out or Path(f"{scenario.name}_osp"))
-    except ScenarioError as error:
-        print(f"error: {error}", file=_sys.stderr)
-        return 2
-    except OSError as error:  # e.g. an --out that cannot be created or written
-        print(f"error: {error.filename or ''}: {error.strerror or error}", file=_sys.stderr)
-        return 2
-    print(f"wrote {structure} (run it: nfad run {structure.parent}, or cosim run {structure.parent})")
-    for item in skipped:
-        print(f"  not exported: {item}")
-    return 0
-
-
-def _scenario_file(text: str, folder: Path) -> Path:
-    path = Path(text)
-    if path.is_file():
-        return path
-    named = folder / f"{text}.toml"
-    return named if named.is_file() else path
+    from .cli import run_export
+    return run_export(args, export, "{name}_osp",
+                      hint=lambda structure: f"run it: nfad run {structure.parent}, or cosim run {structure.parent}")
 
 
 def add_parser(sub, root: Path) -> None:

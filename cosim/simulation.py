@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Callable, Optional, Union
 
 from . import algorithms, recorder, scenario as scenario_mod, system as system_mod
-from .instance import FmuCallError, Instance
+from .instance import Instance
 from .scenario import Scenario
 from .system import Endpoint, Setting
 

@@ -18,7 +18,7 @@ from typing import Any, Optional
 from pydantic import Field, ValidationError, field_validator
 
 from . import scenario as scenario_mod
-from .scenario import Scenario, ScenarioError, Value, _explain, _slug, _Strict
+from .scenario import Scenario, ScenarioError, Value, _explain, _Strict
 
 SPECIAL_AXES = ("steering_step", "variant")
 RESOURCE = "nfad_case"  # a worker with this resource (= 1) runs one case at a time
