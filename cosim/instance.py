@@ -100,19 +100,11 @@ class Instance:
 
     # ------------------------------------------------------------------ calls
     def _call(self, call: str, function, *args, getter: bool = False):
-        if self.state == "fatal" or self.state == "closed":
-            raise FmuCallError(self.name, call, self.time, 4 if self.state == "fatal" else 3,
-                               f"refused: the instance is {self.state}")
-        if self.state in ("error", "discarded") and not getter:
-            raise FmuCallError(self.name, call, self.time, 3, "refused: the instance reported an error")
+        self._usable(call, getter)
         try:
             return function(*args)
         except FMICallException as error:
-            status = int(error.status)
-            # FMI 2.0 2.1.3: after Error only FreeInstance (and getters); after a Discard from
-            # DoStep also Terminate; after Fatal nothing
-            self.state = "fatal" if status == 4 else "error" if status in (3, 5) else "discarded"
-            raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.pop(self.name, "")) from None
+            self._failed(call, int(error.status))
 
     def setup(self, start_time: float, stop_time: float):
         self.time = start_time
@@ -135,14 +127,20 @@ class Instance:
         self.time = time + step
 
     def _failed(self, call: str, status: int):
-        """Record what a status above Warning means for later calls, and raise."""
-        # Pending (5) cannot come from a synchronous call: treated as an error
+        """Record what a status above Warning means for later calls, and raise. FMI 2.0
+        2.1.3: after Error only FreeInstance (and getters); after a Discard from DoStep
+        also Terminate; after Fatal nothing. Pending (5) cannot come from a synchronous
+        call: treated as an error."""
         self.state = "fatal" if status == 4 else "error" if status in (3, 5) else "discarded"
-        raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.pop(self.name, ""))
+        raise FmuCallError(self.name, call, self.time, status, _LAST_MESSAGE.pop(self.name, "")) from None
 
     def _usable(self, call: str, getter: bool):
-        if self.state in ("fatal", "closed") or (self.state in ("error", "discarded") and not getter):
-            self._call(call, lambda: None, getter=getter)  # raises the refusal
+        """Raise the refusal of a call that FMI no longer allows in this state."""
+        if self.state in ("fatal", "closed"):
+            raise FmuCallError(self.name, call, self.time, 4 if self.state == "fatal" else 3,
+                               f"refused: the instance is {self.state}")
+        if self.state in ("error", "discarded") and not getter:
+            raise FmuCallError(self.name, call, self.time, 3, "refused: the instance reported an error")
 
     def set(self, vtype: str, refs: list, values: list):
         if refs:

@@ -368,18 +368,22 @@ def from_dict(data: dict, source: str = "<scenario>", path: Optional[Path] = Non
     return scenario
 
 
+def read_toml(path: Path, what: str = "scenario", error=ScenarioError) -> dict:
+    """The table of a TOML file; ``error`` (naming the file) if it is missing or not TOML."""
+    if not path.is_file():
+        raise error(f"{path}: no such {what} file")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as problem:
+        raise error(f"{path}: not valid TOML: {problem}") from None
+    except UnicodeDecodeError as problem:
+        raise error(f"{path}: not a text file: {problem}") from None
+
+
 def load(path) -> Scenario:
     """Read and validate a scenario file (raises ScenarioError naming the file and key)."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"{path}: no such scenario file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"{path}: not valid TOML: {error}") from None
-    except UnicodeDecodeError as error:
-        raise ScenarioError(f"{path}: not a text file: {error}") from None
-    return from_dict(data, str(path), path.resolve())
+    return from_dict(read_toml(path), str(path), path.resolve())
 
 
 def fmu_path(scenario: Scenario, component: str, fmus_folder: Optional[Path]) -> Path:

@@ -8,7 +8,6 @@ import os
 import re
 import sys
 import time
-import tomllib
 import uuid
 from dataclasses import dataclass, field
 from itertools import product
@@ -481,15 +480,7 @@ def load(path, scenarios: Optional[Path] = None) -> Sweep:
     """Read and validate a sweep file (raises SweepError naming the file and the key).
     The FMUs are checked by :meth:`Sweep.check` (``run`` calls it)."""
     path = Path(path)
-    if not path.is_file():
-        raise SweepError(f"{path}: no such sweep file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as error:
-        raise SweepError(f"{path}: not valid TOML: {error}") from None
-    except UnicodeDecodeError as error:
-        raise SweepError(f"{path}: not a text file: {error}") from None
-    return from_dict(data, str(path), path.resolve(), scenarios)
+    return from_dict(scenario_mod.read_toml(path, "sweep", SweepError), str(path), path.resolve(), scenarios)
 
 
 # ----------------------------------------------------------------------------- running

@@ -201,17 +201,16 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             return None
         return s
 
-    for s in parameters:  # a start value of an input that a connection feeds would be lost
-        if s.target.variable.causality == "input":
-            not_fed(s, f"components.{s.target.component}.parameters.{s.target.variable.name}")
     at_start = {dotted: i for i, ev in enumerate(scenario.events)
                 if ev.when is None and ev.time == scenario.start_time for dotted in ev.set}
-    for s in parameters:  # both would be applied at t0, the event last: say so instead
+    for s in parameters:
         dotted = f"{s.target.component}.{s.target.variable.name}"
-        if dotted in at_start:
-            problems.append(f"{source}: components.{s.target.component}.parameters.{s.target.variable.name}: "
-                            f"{dotted} is also set at t0 by events[{at_start[dotted]}], which would win; "
-                            f"set it in one place")
+        where = f"components.{s.target.component}.parameters.{s.target.variable.name}"
+        if s.target.variable.causality == "input":  # a connection would overwrite the start value
+            not_fed(s, where)
+        if dotted in at_start:  # both would be applied at t0, the event last: say so instead
+            problems.append(f"{source}: {where}: {dotted} is also set at t0 by events[{at_start[dotted]}], "
+                            f"which would win; set it in one place")
 
     events, conditional = {}, []
     for i, ev in enumerate(scenario.events):

@@ -13,6 +13,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from fmpy.fmi2 import FMU2Slave
 
 from cosim import scenario as scenario_mod
 from cosim import simulation
@@ -120,3 +121,39 @@ def read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
 def read_columns(path: Path) -> dict:
     header, body = read_rows(path)
     return {name: [float(r[i]) for r in body] for i, name in enumerate(header)}
+
+
+# ------------------------------------------------------------------ FMI calls reaching the FMUs
+CALLS = ["setupExperiment", "enterInitializationMode", "exitInitializationMode", "doStep", "setReal",
+         "setInteger", "setBoolean", "setString", "getReal", "getInteger", "getBoolean", "getString",
+         "terminate", "freeInstance"]
+
+
+class _Spy:
+    """A C function of an FMU, called through and logged (the master calls the C
+    functions directly with preallocated arrays, not only through fmpy's methods)."""
+
+    def __init__(self, function, name: str, instance: str, log: list):
+        self.function, self.name, self.instance, self.log = function, name, instance, log
+        self.argnames = getattr(function, "argnames", None)
+        self.argtypes, self.restype = function.argtypes, function.restype
+
+    def __call__(self, *args):
+        self.log.append((self.instance, self.name))
+        return self.function(*args)
+
+
+@pytest.fixture
+def fmi_calls(monkeypatch):
+    """Every call of the FMI functions in CALLS that reaches an FMU: [(instance name, method)]."""
+    log = []
+    original = FMU2Slave._loadFunctions
+
+    def load_and_spy(self):
+        original(self)
+        for c_name, function in list(self._functions.items()):
+            name = c_name[4].lower() + c_name[5:]  # fmi2SetReal -> setReal
+            if name in CALLS:
+                self._functions[c_name] = _Spy(function, name, self.instanceName, log)
+    monkeypatch.setattr(FMU2Slave, "_loadFunctions", load_and_spy)
+    return log

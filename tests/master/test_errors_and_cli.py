@@ -9,47 +9,11 @@ import subprocess
 import sys
 
 import pytest
-from fmpy.fmi2 import FMU2Slave
 
 from cosim import simulation
 from cosim.instance import FmuCallError
 
-from .conftest import REPO, build_scenario, loop_dict, read_rows
-
-CALLS = ["setupExperiment", "enterInitializationMode", "exitInitializationMode", "doStep", "setReal",
-         "setInteger", "setBoolean", "setString", "getReal", "getInteger", "getBoolean", "getString",
-         "terminate", "freeInstance"]
-
-
-class _Spy:
-    """A C function of an FMU, called through and logged (the master calls the C
-    functions directly with preallocated arrays, not only through fmpy's methods)."""
-
-    def __init__(self, function, name: str, instance: str, log: list):
-        self.function, self.name, self.instance, self.log = function, name, instance, log
-        self.argnames = getattr(function, "argnames", None)
-        self.argtypes, self.restype = function.argtypes, function.restype
-
-    def __call__(self, *args):
-        self.log.append((self.instance, self.name))
-        return self.function(*args)
-
-
-@pytest.fixture
-def fmi_calls(monkeypatch):
-    """Every call of the FMI functions in CALLS that reaches an FMU: [(instance name, method)]."""
-    log = []
-    original = FMU2Slave._loadFunctions
-
-    def load_and_spy(self):
-        original(self)
-        for c_name, function in list(self._functions.items()):
-            name = c_name[4].lower() + c_name[5:]  # fmi2SetReal -> setReal
-            if name in CALLS:
-                self._functions[c_name] = _Spy(function, name, self.instanceName, log)
-    monkeypatch.setattr(FMU2Slave, "_loadFunctions", load_and_spy)
-    return log
-
+from .conftest import REPO, build_scenario, loop_dict, read_rows  # fixture fmi_calls: conftest
 
 def failing_loop(stop_time=20.0):
     data = loop_dict(stop_time)

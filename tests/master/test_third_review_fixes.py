@@ -28,24 +28,16 @@ def test_a_start_value_that_a_t0_event_overrides_is_refused(fmus_dir):
         system.build(build_scenario(data), fmus_dir)
 
 
-def test_an_error_at_initialization_gets_no_fmi2terminate(fmus_dir, tmp_path, monkeypatch):
+def test_an_error_at_initialization_gets_no_fmi2terminate(fmus_dir, tmp_path, fmi_calls):
     """FMI 2.0: fmi2Terminate only after initialization; an instance still in
     initialization mode when the run fails gets fmi2FreeInstance only."""
-    from fmpy.fmi2 import FMU2Slave
-    calls = []
-    for name in ("terminate", "freeInstance"):
-        original = getattr(FMU2Slave, name)
-
-        def spy(self, *args, _original=original, _name=name, **kwargs):
-            calls.append((self.instanceName, _name))
-            return _original(self, *args, **kwargs)
-        monkeypatch.setattr(FMU2Slave, name, spy)
     data = loop_dict(5.0)
     data["components"]["ship"]["parameters"] = {"T": -1.0}  # refused in initialization mode
     sim = simulation.Simulation(build_scenario(data), fmus=fmus_dir, out=tmp_path)
     with pytest.raises(simulation.SimulationError, match="refused T = -1"):
         sim.run()
     # the others were still in initialization mode: freed, not terminated
+    calls = [(who, c) for who, c in fmi_calls if c in ("terminate", "freeInstance")]
     assert [c for _, c in calls] == ["freeInstance"] * 3, calls
 
 
