@@ -7,6 +7,7 @@ import _thread
 import json
 import math
 import threading
+import time
 
 import pytest
 
@@ -114,13 +115,30 @@ def test_cli_exit_code_3_when_a_case_failed_and_the_table_has_every_row(tmp_path
 def test_ctrl_c_keeps_the_finished_rows_and_stops_the_running_cases(tmp_path, fmus, cluster):
     """KeyboardInterrupt in the sweep's process (what Ctrl-C raises there) while long
     cases run: they stop at their next check, as 'interrupted'; the rest 'not_run'."""
-    s = sweep.load(write_sweep(tmp_path, SMALL.replace("60.0", "1000.0")))
-    timer = threading.Timer(4.0, _thread.interrupt_main)
-    timer.start()
+    # The cases are far too long to finish (10^5 s is over a minute each), and Ctrl-C comes
+    # when a case has written its first rows: no wall-clock race with the sweep's end.
+    stop_time = 100000.0
+    s = sweep.load(write_sweep(tmp_path, SMALL.replace("60.0", str(stop_time))))
+    started, done = threading.Event(), threading.Event()
+
+    def interrupt_once_a_case_runs():
+        deadline = time.monotonic() + 300.0  # a sweep that never starts still gets its Ctrl-C
+        while not done.is_set() and time.monotonic() < deadline:
+            if any(len(p.read_bytes().splitlines()) > 2 for p in (tmp_path / "out").glob("*/*.csv")):
+                break
+            time.sleep(0.05)
+        if not done.is_set():
+            started.set()
+            _thread.interrupt_main()
+
+    watcher = threading.Thread(target=interrupt_once_a_case_runs, daemon=True)
+    watcher.start()
     try:
         result = sweep.run(s, fmus=fmus, out=tmp_path / "out", cluster=cluster, progress=False, plots=False)
     finally:
-        timer.cancel()
+        done.set()
+        watcher.join()
+    assert started.is_set()
     assert result.interrupted
     statuses = [r["status"] for r in result.rows]
     assert "interrupted" in statuses and set(statuses) <= {"ok", "interrupted", "not_run"}
@@ -129,7 +147,7 @@ def test_ctrl_c_keeps_the_finished_rows_and_stops_the_running_cases(tmp_path, fm
     for row in rows:
         if row["status"] == "interrupted":
             meta = json.loads(open(row["metadata"]).read())
-            assert meta["status"] == "interrupted" and 0 < meta["time_reached"] < 1000.0
+            assert meta["status"] == "interrupted" and 0 < meta["time_reached"] < stop_time
     assert json.loads(result.summary.read_text())["status"] == "interrupted"
     assert not (tmp_path / "out" / sweep.STOP_FILE).exists()
     # the cluster is usable afterwards
