@@ -53,7 +53,7 @@ from typing import Mapping, Optional, Sequence, Union
 
 from typing import TYPE_CHECKING
 
-from .errors import ScenarioError
+from .errors import ContainerError, ScenarioError
 
 if TYPE_CHECKING:  # the heavy modules (pydantic, fmpy) are imported where they are used
     from .scenario import Scenario
@@ -63,8 +63,6 @@ _RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32"}  # FMI 2 names -> the r
 Exposure = Union[None, Sequence[str], Mapping[str, str]]
 
 
-class ContainerError(ScenarioError):
-    """A scenario that a container FMU cannot express; the message names what."""
 
 
 @dataclass

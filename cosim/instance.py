@@ -20,20 +20,15 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, f
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
                        fmi2ValueReference)
 
+from .errors import STATUS, FmuCallError
 from .model_description import FmuInterface
 
 # the C types of the batched accessors (String goes through fmpy's own methods)
 _C_TYPE = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
-STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 _LEVEL = {0: logging.INFO, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR, 4: logging.CRITICAL}
 LOG = logging.getLogger("cosim.fmu")
 
 
-class FmuCallError(RuntimeError):
-    def __init__(self, instance: str, call: str, time: float, status: int, detail: str = ""):
-        self.instance, self.call, self.time, self.status = instance, call, time, status
-        text = f"FMU instance '{instance}': {call} at t = {time:g} s returned {STATUS.get(status, status)}"
-        super().__init__(text + (f": {detail}" if detail else ""))
 
 
 # fmpy's logger proxy (which formats the FMU's printf-style messages) has ONE

@@ -9,11 +9,11 @@ from typing import Optional
 
 import fmpy
 
+from .errors import FmuError
+
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
-class FmuError(ValueError):
-    """An FMU that cannot be used (missing, not FMI 2.0 co-simulation, broken)."""
 
 
 @dataclass(frozen=True)

@@ -20,13 +20,10 @@ from pathlib import Path
 from typing import Callable, Optional, Union
 
 from . import algorithms, recorder, scenario as scenario_mod, system as system_mod
+from .errors import SimulationError
 from .instance import Instance
 from .scenario import Scenario
 from .system import Endpoint, Setting
-
-
-class SimulationError(RuntimeError):
-    """A run that stopped early; ``partial`` says what was written."""
 
 
 class Coupling:

@@ -17,6 +17,7 @@ from typing import Any, Optional
 from pydantic import Field, ValidationError, field_validator
 
 from . import scenario as scenario_mod
+from .errors import SweepError
 from .scenario import Scenario, ScenarioError, Value, _explain, _Strict
 
 SPECIAL_AXES = ("steering_step", "variant")
@@ -30,8 +31,6 @@ DEFAULT_FINALS = ("autopilot.energy_J", "autopilot.steering_operations", "autopi
 DEFAULT_PLOT_METRICS = ("J_deg2", "heading_rms_deg", "steering_operations", "rudder_travel_rad")
 
 
-class SweepError(ScenarioError):
-    """A sweep that cannot be run; the message names the file and the key."""
 
 
 # ----------------------------------------------------------------------------- file format
@@ -342,12 +341,11 @@ class Sweep:
                 case = scenario_mod.from_dict(data, f"{self.source} ({where})", self.base.source)
                 return system_mod.build(case, fmus)
             except ScenarioError as error:
-                prefix = f"{self.base.source or self.base.name}: "
-                for line in str(error).splitlines():
-                    line = line[len(prefix):] if line.startswith(prefix) else line
-                    if not line.startswith(self.source):
-                        line = f"{self.source}: {where}: {line}"
-                    problems.append(line)
+                # the base's problems are restated as the sweep's (the sweep file is at fault)
+                base = str(self.base.source or self.base.name)
+                found = error.problems if error.source == base else [str(error)]
+                for line in (line for problem in found for line in problem.splitlines()):
+                    problems.append(line if line.startswith(self.source) else f"{self.source}: {where}: {line}")
                 return None
 
         for context in contexts:
@@ -394,7 +392,7 @@ class Sweep:
                 first.update({a.name: a.values[0] for a in self.axes if a.name != "variant"})
                 build(first, "first case")
         if problems:
-            raise SweepError("\n".join(dict.fromkeys(problems)))
+            raise SweepError(list(dict.fromkeys(problems)))
 
 
 def _token(value) -> str:

@@ -113,20 +113,20 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         try:
             interfaces[name] = model_description.read(fmu_path(scenario, name, fmus_folder))
         except (FmuError, ScenarioError) as error:
-            problems.append(f"{source}: components.{name}.fmu: {error}")
+            problems.append(f"components.{name}.fmu: {error}")
     if problems:
-        raise ScenarioError("\n".join(problems))
+        raise ScenarioError(problems, source)
 
     def endpoint(dotted: str, where: str) -> Optional[Endpoint]:
         component, _, variable = dotted.partition(".")
         if component not in interfaces:
-            problems.append(f"{source}: {where}: no component {component!r} "
+            problems.append(f"{where}: no component {component!r} "
                             f"(components: {', '.join(sorted(interfaces))})")
             return None
         try:
             return Endpoint(component, interfaces[component].variable(variable, component))
         except KeyError as error:
-            problems.append(f"{source}: {where}: {error.args[0]}")
+            problems.append(f"{where}: {error.args[0]}")
             return None
 
     links, connected = [], {}
@@ -136,17 +136,17 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         if a is None or b is None:
             continue
         if a.variable.causality != "output":
-            problems.append(f"{source}: {where}: {a.label} has causality {a.variable.causality}; "
+            problems.append(f"{where}: {a.label} has causality {a.variable.causality}; "
                             f"a connection starts at an output")
         if b.variable.causality != "input":
-            problems.append(f"{source}: {where}: {b.label} has causality {b.variable.causality}; "
+            problems.append(f"{where}: {b.label} has causality {b.variable.causality}; "
                             f"a connection ends at an input")
         if a.variable.type != b.variable.type:
-            problems.append(f"{source}: {where}: type {a.variable.type} ({a.label}) does not match "
+            problems.append(f"{where}: type {a.variable.type} ({a.label}) does not match "
                             f"{b.variable.type} ({b.label})")
             continue
         if (b.component, b.variable.name) in connected:
-            problems.append(f"{source}: {where}: {b.label} is already fed by {connected[b.component, b.variable.name]}")
+            problems.append(f"{where}: {b.label} is already fed by {connected[b.component, b.variable.name]}")
         connected[b.component, b.variable.name] = a.label
         convert = units.IDENTITY
         if a.variable.type == "Real":
@@ -156,7 +156,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 convert = units.conversion(from_unit, interfaces[a.component].units, to_unit,
                                            interfaces[b.component].units, f"{where}: {a.label} -> {b.label}")
             except units.UnitError as error:
-                problems.append(f"{source}: {error}")
+                problems.append(str(error))
                 continue
         links.append(Link(a, b, convert))
 
@@ -165,13 +165,13 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         if target is None:
             return None
         if target.variable.causality not in allowed:
-            problems.append(f"{source}: {where}: {target.label} has causality {target.variable.causality}; "
+            problems.append(f"{where}: {target.label} has causality {target.variable.causality}; "
                             f"expected one of {', '.join(allowed)}")
             return None
         try:
             return Setting(target, _value(component, target.variable, raw, interfaces[component], where))
         except (ScenarioError, units.UnitError) as error:
-            problems.append(str(error) if str(error).startswith(source) else f"{source}: {error}")
+            problems.append(str(error))
             return None
 
     parameters = []
@@ -185,7 +185,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
     steering = None
     if scenario.steering is not None and scenario.steering.parameter is not None:
         if scenario.steering.component is None:
-            problems.append(f"{source}: steering.parameter needs steering.component")
+            problems.append(f"steering.parameter needs steering.component")
         else:
             steering = setting(scenario.steering.component, scenario.steering.parameter,
                                scenario.steering.step, "steering.parameter", ("parameter",))
@@ -195,7 +195,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
     def not_fed(s: Optional[Setting], where: str) -> Optional[Setting]:
         if s is not None and (s.target.component, s.target.variable.name) in fed:
             what = "a start value" if where.startswith("components.") else "an event"
-            problems.append(f"{source}: {where}: {s.target.label} is fed by the connection from "
+            problems.append(f"{where}: {s.target.label} is fed by the connection from "
                             f"{fed[s.target.component, s.target.variable.name]}; {what} cannot set it "
                             f"(the connection would overwrite it at the next exchange)")
             return None
@@ -209,7 +209,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         if s.target.variable.causality == "input":  # a connection would overwrite the start value
             not_fed(s, where)
         if dotted in at_start:  # both would be applied at t0, the event last: say so instead
-            problems.append(f"{source}: {where}: {dotted} is also set at t0 by events[{at_start[dotted]}], "
+            problems.append(f"{where}: {dotted} is also set at t0 by events[{at_start[dotted]}], "
                             f"which would win; set it in one place")
 
     events, conditional = {}, []
@@ -224,11 +224,11 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             fixed = [x.target.label for x in settings
                      if x.target.variable.causality == "parameter" and x.target.variable.variability != "tunable"]
             if fixed:
-                problems.append(f"{source}: events[{i}]: {', '.join(fixed)}: a conditional event fires during "
+                problems.append(f"events[{i}]: {', '.join(fixed)}: a conditional event fires during "
                                 f"the run, and only tunable parameters and inputs can change then")
                 continue
             if watched.variable.type not in ("Real", "Integer"):
-                problems.append(f"{source}: events[{i}].when: {watched.label} is {watched.variable.type}; "
+                problems.append(f"events[{i}].when: {watched.label} is {watched.variable.type}; "
                                 f"a condition needs a number")
                 continue
             raw = ev.when.above if ev.when.above is not None else ev.when.below
@@ -236,14 +236,14 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 threshold = _value(watched.component, watched.variable, raw,
                                    interfaces[watched.component], f"events[{i}].when")
             except (ScenarioError, units.UnitError) as error:
-                problems.append(f"{source}: {error}")
+                problems.append(str(error))
                 continue
             conditional.append(Trigger(watched, "above" if ev.when.above is not None else "below",
                                        float(threshold), settings, i))
             continue
         tick = (ev.time - scenario.start_time) / scenario.step
         if abs(tick - round(tick)) > 1e-9 * max(1.0, tick):
-            problems.append(f"{source}: events[{i}].time {ev.time} is not a multiple of step {scenario.step}")
+            problems.append(f"events[{i}].time {ev.time} is not a multiple of step {scenario.step}")
             continue
         for dotted, raw in ev.set.items():
             component, _, variable = dotted.partition(".")
@@ -253,7 +253,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 continue
             var = s.target.variable
             if var.causality == "parameter" and var.variability != "tunable" and round(tick) > 0:
-                problems.append(f"{source}: events[{i}]: {s.target.label} is a {var.variability} parameter; "
+                problems.append(f"events[{i}]: {s.target.label} is a {var.variability} parameter; "
                                 f"only tunable parameters and inputs can change during a run")
                 continue
             events.setdefault(round(tick), []).append(s)
@@ -270,7 +270,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 convert = units.conversion(e.variable.unit, interfaces[e.component].units, unit, {},
                                            f"logging.variables.{column} ({e.label} -> {unit})")
             except units.UnitError as error:
-                problems.append(f"{source}: {error}")
+                problems.append(str(error))
                 continue
         logged.append(e)
         columns.append((column, convert))
@@ -281,21 +281,21 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         multiple = step / scenario.step
         if not math.isfinite(multiple) or multiple > 1e12 or \
                 abs(multiple - round(multiple)) > 1e-9 * max(1.0, multiple) or round(multiple) < 1:
-            problems.append(f"{source}: components.{name}.step {step} is not an integer multiple of the "
+            problems.append(f"components.{name}.step {step} is not an integer multiple of the "
                             f"base step {scenario.step}")
             continue
         multiples[name] = round(multiple)
         if scenario.ticks % multiples[name]:
-            problems.append(f"{source}: components.{name}.step {step} does not divide the run of "
+            problems.append(f"components.{name}.step {step} does not divide the run of "
                             f"{scenario.stop_time} s")
     logged_columns = {column for column, _ in columns}
     for kind, spec in scenario.metrics.items():
         for key, value in spec.items():
             if isinstance(value, str) and value not in logged_columns:
-                problems.append(f"{source}: metrics.{kind}.{key}: {value!r} is not a logged column "
+                problems.append(f"metrics.{kind}.{key}: {value!r} is not a logged column "
                                 f"(logging.variables: {', '.join(sorted(logged_columns))})")
     if problems:
-        raise ScenarioError("\n".join(problems))
+        raise ScenarioError(problems, source)
     return System(scenario=scenario, interfaces=interfaces, links=links, parameters=parameters,
                   events=sorted(events.items()), logged=logged, steering=steering, order=order,
                   multiples=multiples, triggers=conditional, columns=columns)

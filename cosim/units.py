@@ -10,11 +10,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .errors import UnitError
 from .model_description import BASE_UNITS, UnitDefinition
 
 
-class UnitError(ValueError):
-    pass
 
 
 def _u(name, factor=1.0, offset=0.0, **exponents):
