@@ -51,12 +51,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
-from typing import TYPE_CHECKING
-
 from .errors import ContainerError, ScenarioError
-
-if TYPE_CHECKING:  # the heavy modules (pydantic, fmpy) are imported where they are used
-    from .scenario import Scenario
+from .scenario import Scenario
 
 CONTAINER_JSON = "resources/container.json"
 _RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32"}  # FMI 2 names -> the runtime's names
@@ -521,42 +517,3 @@ def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None
     finally:
         if work is not None:
             shutil.rmtree(work, ignore_errors=True)
-
-
-# ---------------------------------------------------------------------- CLI
-def _exposure_arg(items: Optional[list]) -> Exposure:
-    if not items:
-        return None
-    mapping = {}
-    for item in items:
-        name, sep, dotted = item.partition("=")
-        mapping[name if sep else item] = dotted if sep else item
-    return mapping
-
-
-def cmd_export_container(args) -> int:
-    from .cli import run_export
-    return run_export(args, lambda scenario, fmus, out: export(
-        scenario, fmus, out, inputs=_exposure_arg(args.input), outputs=_exposure_arg(args.output),
-        parallel_do_step=args.parallel, exchange=args.exchange), "{name}_container.fmu")
-
-
-def add_parser(sub, root: Path) -> None:
-    p = sub.add_parser("export-container", help="write a scenario's closed loop as one FMI 2.0 co-simulation "
-                                                "container FMU (fmpy.container_fmu)")
-    p.add_argument("scenario", help="a scenario file, or the name of one in --scenarios")
-    p.add_argument("--variant", default=None, help="export this variant of a study")
-    p.add_argument("--out", type=Path, default=None, help="the .fmu file (default <scenario>_container.fmu)")
-    p.add_argument("--fmus", type=Path, default=None, help="folder that {fmus} refers to")
-    p.add_argument("--scenarios", type=Path, default=root / "scenarios")
-    p.add_argument("--input", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
-                   help="expose this input (repeat; default: every input no connection feeds)")
-    p.add_argument("--output", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
-                   help="expose this output (repeat; default: the scenario's logged variables)")
-    p.add_argument("--exchange", choices=EXCHANGES, default="step_end",
-                   help="order of the connection copies after each internal step: step_end (as this master "
-                        "and ecos: outputs as at the end of the step), feedthrough (outputs with direct "
-                        "feedthrough consistent with the inputs just copied), file (the scenario's order)")
-    p.add_argument("--parallel", action="store_true", help="step the components in parallel threads "
-                                                           "(parallelDoStep; not for pythonfmu FMUs)")
-    p.set_defaults(func=cmd_export_container)

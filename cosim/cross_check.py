@@ -245,35 +245,3 @@ def validate(out) -> tuple[int, list[str]]:
     from fmpy.cross_check.validate_vendor_repo import validate_repo
     fmu_count, _, problems = validate_repo(str(Path(out).resolve()))
     return fmu_count, problems
-
-
-def cmd_export_cross_check(args) -> int:
-    from .cli import EXIT_BAD_INPUT, EXIT_OK
-    fmus = args.fmus or Path.cwd() / "fmus"
-    try:
-        folders = export(fmus, args.out, models=args.model, tool=args.tool, tool_version=args.tool_version)
-    except (OSError, ValueError) as error:
-        print(f"error: {error}", file=_sys.stderr)
-        return EXIT_BAD_INPUT
-    for folder in folders:
-        print(f"wrote {folder}")
-    count, problems = validate(args.out)
-    print(f"fmpy.cross_check.validate_vendor_repo: {len(problems)} problems in {count} FMUs")
-    for problem in problems:
-        print(f"  {problem}", file=_sys.stderr)
-    if count < len(folders):
-        print(f"error: the validator found {count} of the {len(folders)} FMUs written", file=_sys.stderr)
-        return EXIT_BAD_INPUT
-    return EXIT_BAD_INPUT if problems else EXIT_OK
-
-
-def add_parser(sub, root: Path) -> None:
-    p = sub.add_parser("export-cross-check", help="write the FMUs in the FMI cross-check repository layout "
-                                                  "(inputs, reference results, options, README) and validate it")
-    p.add_argument("--out", type=Path, default=root / "cross-check", help="the vendor repository folder "
-                                                                          "(default cross-check/)")
-    p.add_argument("--fmus", type=Path, default=None, help="folder of the built FMUs (default fmus/)")
-    p.add_argument("--model", action="append", choices=list(CASES), help="only this FMU (repeat)")
-    p.add_argument("--tool", default=None, help="Tool_ID folder (default: from the FMU's generationTool)")
-    p.add_argument("--tool-version", default=None, help="Tool_Version folder (default: from generationTool)")
-    p.set_defaults(func=cmd_export_cross_check)

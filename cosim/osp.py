@@ -40,7 +40,7 @@ from typing import Optional
 from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
-# cosim's modules are imported where used (fmpy, pydantic): `nfad --help` stays light
+from .errors import ScenarioError
 
 SYSTEM_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 MODEL_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.1"
@@ -71,11 +71,6 @@ _MAX_TYPED = 3  # OSP-IS: a typed group holds at most three variables
 
 for _prefix, _uri in (("", SYSTEM_NS),):
     ET.register_namespace(_prefix, _uri)
-
-
-def _error(message: str):
-    from .scenario import ScenarioError
-    return ScenarioError(message)
 
 
 def _s(tag: str) -> str:
@@ -234,7 +229,7 @@ def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
     for s in t0_settings(sys):
         var = s.target.variable
         if var.type not in ("Real", "Integer", "Boolean", "String"):
-            raise _error(f"{scenario.source or scenario.name}: {s.target.label} is {var.type}: an OSP-IS "
+            raise ScenarioError(f"{scenario.source or scenario.name}: {s.target.label} is {var.type}: an OSP-IS "
                                 f"InitialValue is Real, Integer, Boolean or String")
     settings = initial_values(sys)
     folder = Path(folder)
@@ -365,7 +360,7 @@ def _number(text, where: str) -> float:
     try:
         return float(text)
     except (TypeError, ValueError):
-        raise _error(f"{where}: expected a number, got {text!r}") from None
+        raise ScenarioError(f"{where}: expected a number, got {text!r}") from None
 
 
 def _source_path(source: str, base: Path, where: str) -> Path:
@@ -374,7 +369,7 @@ def _source_path(source: str, base: Path, where: str) -> Path:
         text = unquote(parsed.path) if parsed.scheme == "file" else source
         path = Path(text)
         return path if path.is_absolute() else (base / path).resolve()
-    raise _error(f"{where}: source {source!r}: only local FMU files can run here (not {parsed.scheme}://)")
+    raise ScenarioError(f"{where}: source {source!r}: only local FMU files can run here (not {parsed.scheme}://)")
 
 
 def _read_groups(path: Path) -> dict:
@@ -383,7 +378,7 @@ def _read_groups(path: Path) -> dict:
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as error:
-        raise _error(f"{path}: not XML: {error}") from None
+        raise ScenarioError(f"{path}: not XML: {error}") from None
     found: dict = {}
 
     def visit(element):
@@ -391,7 +386,7 @@ def _read_groups(path: Path) -> dict:
         variables = [v.get("ref") for v in _children(element, "Variable")]
         nested = [c for c in element if isinstance(c.tag, str) and _local(c.tag) != "Variable"]
         if not name or None in variables or any(not c.get("name") for c in nested):
-            raise _error(f"{path}: VariableGroups/{_local(element.tag)} {name!r}: a group or variable without "
+            raise ScenarioError(f"{path}: VariableGroups/{_local(element.tag)} {name!r}: a group or variable without "
                          f"{'a name' if not name or any(not c.get('name') for c in nested) else 'a ref'}")
         found.setdefault(name, (variables, [c.get("name") for c in nested]))
         for c in nested:
@@ -406,18 +401,18 @@ def _expand(a: str, ga: str, b: str, gb: str, emds: dict, where: str, depth: int
     """Pairs of variable names of a VariableGroupConnection, as libcosim pairs them
     (nested groups by position, then variables by position)."""
     if depth > 50:
-        raise _error(f"{where}: groups {a}:{ga} and {b}:{gb} nest more than 50 deep (a group inside itself?)")
+        raise ScenarioError(f"{where}: groups {a}:{ga} and {b}:{gb} nest more than 50 deep (a group inside itself?)")
     for simulator, name in ((a, ga), (b, gb)):
         if simulator not in emds:
-            raise _error(f"{where}: simulator {simulator!r} has no OspModelDescription "
+            raise ScenarioError(f"{where}: simulator {simulator!r} has no OspModelDescription "
                                 f"(<modelName>_OspModelDescription.xml beside its FMU or the configuration)")
         if name not in emds[simulator]:
-            raise _error(f"{where}: simulator {simulator!r} has no variable group {name!r} "
+            raise ScenarioError(f"{where}: simulator {simulator!r} has no variable group {name!r} "
                                 f"(groups: {', '.join(sorted(emds[simulator])) or 'none'})")
     va, na = emds[a][ga]
     vb, nb = emds[b][gb]
     if len(va) != len(vb) or len(na) != len(nb):
-        raise _error(f"{where}: groups {a}:{ga} ({len(va)} variables, {len(na)} groups) and {b}:{gb} "
+        raise ScenarioError(f"{where}: groups {a}:{ga} ({len(va)} variables, {len(na)} groups) and {b}:{gb} "
                             f"({len(vb)} variables, {len(nb)} groups) differ in size")
     pairs = []
     for x, y in zip(na, nb):
@@ -454,26 +449,26 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     structure = path / STRUCTURE_FILE if path.is_dir() else path
     where = str(structure)
     if not structure.is_file():
-        raise _error(f"{where}: no such OSP configuration")
+        raise ScenarioError(f"{where}: no such OSP configuration")
     try:
         root = ET.parse(structure).getroot()
     except ET.ParseError as error:
-        raise _error(f"{where}: not XML: {error}") from None
+        raise ScenarioError(f"{where}: not XML: {error}") from None
     if root.tag != _s("OspSystemStructure"):
-        raise _error(f"{where}: the root is {root.tag!r}, not OspSystemStructure in namespace {SYSTEM_NS}")
+        raise ScenarioError(f"{where}: the root is {root.tag!r}, not OspSystemStructure in namespace {SYSTEM_NS}")
     if root.get("version") != "0.1":
         legacy = " (VariableConnections/ScalarConnection: the pre-OSP-IS MSMI draft, which libcosim no longer " \
                  "reads either)" if _child(root, "VariableConnections") is not None else ""
-        raise _error(f"{where}: OspSystemStructure version {root.get('version')!r}{legacy}; OSP-IS 0.1 is read")
+        raise ScenarioError(f"{where}: OspSystemStructure version {root.get('version')!r}{legacy}; OSP-IS 0.1 is read")
     base = structure.parent.resolve()
     algorithm = (_child(root, "Algorithm").text or "").strip() if _child(root, "Algorithm") is not None else "fixedStep"
     if algorithm != "fixedStep":
-        raise _error(f"{where}: Algorithm {algorithm!r}: this master runs fixedStep only")
+        raise ScenarioError(f"{where}: Algorithm {algorithm!r}: this master runs fixedStep only")
     start = _number(_child(root, "StartTime").text, f"{where}: StartTime") if _child(root, "StartTime") is not None else 0.0
     end = _child(root, "EndTime")
     if stop_time is None:
         if end is None:
-            raise _error(f"{where}: no EndTime (OSP-IS 0.1 has none; libcosim's 0.1.1 schema does): "
+            raise ScenarioError(f"{where}: no EndTime (OSP-IS 0.1 has none; libcosim's 0.1.1 schema does): "
                                 f"give the stop time")
         stop_time = _number(end.text, f"{where}: EndTime")
     if step is None:
@@ -490,16 +485,16 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
         component = simulator.get("name")
         at = f"{where}: Simulator {component!r}" if component else f"{where}: Simulators[{i}]"
         if not component:
-            raise _error(f"{at}: has no name")
+            raise ScenarioError(f"{at}: has no name")
         if component in interfaces:
-            raise _error(f"{at}: a second Simulator of that name")
+            raise ScenarioError(f"{at}: a second Simulator of that name")
         if not simulator.get("source"):
-            raise _error(f"{at}: has no source (the FMU)")
+            raise ScenarioError(f"{at}: has no source (the FMU)")
         fmu = _source_path(simulator.get("source"), base, at)
         try:
             interface = model_description.read(fmu)
         except model_description.FmuError as error:
-            raise _error(f"{at}: {error}") from None
+            raise ScenarioError(f"{at}: {error}") from None
         interfaces[component] = interface
         order.append(component)
         entry = {"fmu": str(fmu), "parameters": {}}
@@ -510,19 +505,19 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
             variable_name = initial.get("variable")
             here = f"{at}: InitialValue {variable_name!r}" if variable_name else f"{at}: InitialValues[{k}]"
             if not variable_name:
-                raise _error(f"{here}: has no variable attribute")
+                raise ScenarioError(f"{here}: has no variable attribute")
             typed = [c for c in initial if isinstance(c.tag, str)]
             if len(typed) != 1:
-                raise _error(f"{here}: needs one Real, Integer, Boolean or String element, has {len(typed)}")
+                raise ScenarioError(f"{here}: needs one Real, Integer, Boolean or String element, has {len(typed)}")
             kind, text = _local(typed[0].tag), typed[0].get("value")
             if text is None:
-                raise _error(f"{here}: {kind} has no value attribute")
+                raise ScenarioError(f"{here}: {kind} has no value attribute")
             try:
                 value = {"Real": float, "Integer": int, "Boolean": lambda v: {"true": True, "1": True, "false": False,
                                                                               "0": False}[v.strip()],
                          "String": str}[kind](text)
             except (KeyError, ValueError, TypeError, AttributeError):
-                raise _error(f"{here}: {kind} {text!r} is not a Real, Integer, Boolean or String value") from None
+                raise ScenarioError(f"{here}: {kind} {text!r} is not a Real, Integer, Boolean or String value") from None
             entry["parameters"][variable_name] = value
         data["components"][component] = entry
         # libcosim: <modelName>_OspModelDescription.xml beside the configuration; osp-validator
@@ -536,13 +531,13 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
 
     def variable(simulator: str, name: str, at: str):
         if not simulator or not name:
-            raise _error(f"{at}: an end without {'a simulator' if not simulator else 'a name'} attribute")
+            raise ScenarioError(f"{at}: an end without {'a simulator' if not simulator else 'a name'} attribute")
         if simulator not in interfaces:
-            raise _error(f"{at}: no simulator {simulator!r} (simulators: {', '.join(order)})")
+            raise ScenarioError(f"{at}: no simulator {simulator!r} (simulators: {', '.join(order)})")
         try:
             return interfaces[simulator].variable(name, simulator)
         except KeyError as error:
-            raise _error(f"{at}: {error.args[0]}") from None
+            raise ScenarioError(f"{at}: {error.args[0]}") from None
 
     def connect(a, b, at: str):
         va, vb = variable(*a, at), variable(*b, at)
@@ -559,10 +554,10 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
         end_tag = {"VariableConnection": "Variable", "VariableGroupConnection": "VariableGroup"}.get(kind)
         ends = [(e.get("simulator"), e.get("name")) for e in _children(element, end_tag)] if end_tag else []
         if end_tag and len(ends) != 2:
-            raise _error(f"{at}: needs two {end_tag} ends, has {len(ends)}")
+            raise ScenarioError(f"{at}: needs two {end_tag} ends, has {len(ends)}")
         for simulator, name in ends:
             if not simulator or not name:
-                raise _error(f"{at}: a {end_tag} without {'a simulator' if not simulator else 'a name'} attribute")
+                raise ScenarioError(f"{at}: a {end_tag} without {'a simulator' if not simulator else 'a name'} attribute")
         if kind == "VariableConnection":
             connect(ends[0], ends[1], at)
         elif kind == "VariableGroupConnection":
@@ -570,24 +565,24 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
             for x, y in _expand(a, ga, b, gb, emds, at):
                 connect(x, y, at)
         elif kind == "SignalGroupConnection":
-            raise _error(f"{at}: signal groups (VectorSum functions) are not supported by this master")
+            raise ScenarioError(f"{at}: signal groups (VectorSum functions) are not supported by this master")
         elif kind == "SignalConnection":
             signals, variables = _children(element, "Signal"), _children(element, "Variable")
             if len(signals) != 1 or len(variables) != 1:
-                raise _error(f"{at}: needs one Signal and one Variable, has {len(signals)} and {len(variables)}")
+                raise ScenarioError(f"{at}: needs one Signal and one Variable, has {len(signals)} and {len(variables)}")
             for end, keys in ((signals[0], ("function", "name")), (variables[0], ("simulator", "name"))):
                 missing = [k for k in keys if not end.get(k)]
                 if missing:
-                    raise _error(f"{at}: a {_local(end.tag)} without a {missing[0]} attribute")
+                    raise ScenarioError(f"{at}: a {_local(end.tag)} without a {missing[0]} attribute")
     transforms = []
     functions = _child(root, "Functions")
     for function in (functions if functions is not None else []):
         kind, fname = _local(function.tag), function.get("name")
         at = f"{where}: Functions/{kind} {fname!r}"
         if kind != "LinearTransformation":
-            raise _error(f"{at}: only LinearTransformation functions are supported by this master")
+            raise ScenarioError(f"{at}: only LinearTransformation functions are supported by this master")
         if not fname:
-            raise _error(f"{at}: has no name")
+            raise ScenarioError(f"{at}: has no name")
         signal_ends = {}
         for element in connections:
             if _local(element.tag) != "SignalConnection":
@@ -596,7 +591,7 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
             if signal is not None and var is not None and signal.get("function") == fname:
                 signal_ends[signal.get("name")] = (var.get("simulator"), var.get("name"))
         if set(signal_ends) != {"in", "out"}:
-            raise _error(f"{at}: needs a SignalConnection to 'in' and one from 'out' "
+            raise ScenarioError(f"{at}: needs a SignalConnection to 'in' and one from 'out' "
                                 f"(found {sorted(signal_ends)})")
         variable(*signal_ends["in"], at), variable(*signal_ends["out"], at)
         source, target = ".".join(signal_ends["in"]), ".".join(signal_ends["out"])
@@ -607,7 +602,7 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     for i, element in enumerate(connections):
         signal = _child(element, "Signal") if _local(element.tag) == "SignalConnection" else None
         if signal is not None and signal.get("function") not in named:
-            raise _error(f"{where}: Connections[{i}] (SignalConnection): no function {signal.get('function')!r} "
+            raise ScenarioError(f"{where}: Connections[{i}] (SignalConnection): no function {signal.get('function')!r} "
                          f"(Functions: {', '.join(sorted(n for n in named if n)) or 'none'})")
     data["logging"]["variables"], data["logging"]["decimation"] = _logged(base, interfaces, order)
     scenario = from_dict(data, where)
@@ -617,15 +612,15 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     for source, target, factor, offset, at in transforms:
         convert = derived.get((source, target))
         if convert is None:  # the pair is also a plain connection: the master keeps one link per input
-            raise _error(f"{at}: {source} -> {target} is connected twice (also without the function)")
+            raise ScenarioError(f"{at}: {source} -> {target} is connected twice (also without the function)")
         if abs(convert.factor - factor) > 1e-12 * abs(factor) or abs(convert.offset - offset) > 1e-12:
-            raise _error(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
+            raise ScenarioError(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
                                 f"conversion of the variables' units ({convert.factor}, {convert.offset}); "
                                 f"this master converts by units only")
     functional = {(s, t) for s, t, *_ in transforms}
     for (source, target), convert in derived.items():
         if (source, target) not in functional and not convert.identity:
-            raise _error(f"{where}: connection {source} -> {target} joins different units without a "
+            raise ScenarioError(f"{where}: connection {source} -> {target} joins different units without a "
                                 f"LinearTransformation: libcosim copies the value unconverted, this master would "
                                 f"convert it (factor {convert.factor:g}, offset {convert.offset:g}); refused")
     return scenario
@@ -639,44 +634,25 @@ def _logged(base: Path, interfaces: dict, order: list) -> tuple[list, int]:
         try:
             root = ET.parse(log).getroot()
         except ET.ParseError as error:
-            raise _error(f"{log}: not XML: {error}") from None
+            raise ScenarioError(f"{log}: not XML: {error}") from None
         names, factors = [], []
         for i, simulator in enumerate(_children(root, "simulator")):
             name = simulator.get("name")
             at = f"{log}: simulator {name!r}" if name else f"{log}: simulator[{i}]"
             if not name:
-                raise _error(f"{at}: has no name")
+                raise ScenarioError(f"{at}: has no name")
             text = simulator.get("decimationFactor", "1")
             try:
                 factor = int(text)
             except ValueError:
                 factor = 0
             if factor < 1:
-                raise _error(f"{at}: decimationFactor {text!r} is not a whole number >= 1")
+                raise ScenarioError(f"{at}: decimationFactor {text!r} is not a whole number >= 1")
             factors.append(factor)
             for k, var in enumerate(_children(simulator, "variable")):
                 if not var.get("name"):
-                    raise _error(f"{at}: variable[{k}] has no name")
+                    raise ScenarioError(f"{at}: variable[{k}] has no name")
                 names.append(f"{name}.{var.get('name')}")
         if names:
             return names, min(factors)
     return [f"{c}.{v.name}" for c in order for v in interfaces[c].variables.values() if v.causality == "output"], 1
-
-
-# ----------------------------------------------------------------------------- CLI
-
-def cmd_export_osp(args) -> int:
-    from .cli import run_export
-    return run_export(args, export, "{name}_osp",
-                      hint=lambda structure: f"run it: nfad run {structure.parent}, or cosim run {structure.parent}")
-
-
-def add_parser(sub, root: Path) -> None:
-    exp = sub.add_parser("export-osp", help="write a scenario as an OSP configuration folder "
-                                            "(OspSystemStructure.xml, FMUs with OspModelDescriptions, LogConfig.xml)")
-    exp.add_argument("scenario", help="a scenario file, or the name of one in --scenarios")
-    exp.add_argument("--variant", default=None, help="export this variant of a study")
-    exp.add_argument("--out", type=Path, default=None, help="the folder to write (default <scenario>_osp)")
-    exp.add_argument("--fmus", type=Path, default=None, help="folder that {fmus} refers to")
-    exp.add_argument("--scenarios", type=Path, default=root / "scenarios")
-    exp.set_defaults(func=cmd_export_osp)

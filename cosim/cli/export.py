@@ -1,0 +1,96 @@
+"""``nfad export-ssp``, ``export-osp``, ``export-container`` and ``export-cross-check``."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .common import EXIT_BAD_INPUT, EXIT_OK, add_export_arguments, run_export
+
+# the library's choices, repeated so that `nfad --help` does not import pydantic and fmpy
+# (0.9 s instead of 0.2 s); tests/cosim/cli checks that they are the library's
+EXCHANGES = ("step_end", "feedthrough", "file")  # cosim container EXCHANGES
+
+
+def add_parsers(sub, root: Path) -> None:
+    from ..cross_check import CASES  # standard library only: `nfad --help` stays fast
+    exp = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, parameter "
+                                            "sets, unit transformations, OSP step annotations)")
+    add_export_arguments(exp, root, "the .ssp file (default <scenario>.ssp)")
+    exp.set_defaults(func=cmd_export_ssp)
+    exp = sub.add_parser("export-osp", help="write a scenario as an OSP configuration folder "
+                                            "(OspSystemStructure.xml, FMUs with OspModelDescriptions, LogConfig.xml)")
+    add_export_arguments(exp, root, "the folder to write (default <scenario>_osp)")
+    exp.set_defaults(func=cmd_export_osp)
+    p = sub.add_parser("export-container", help="write a scenario's closed loop as one FMI 2.0 co-simulation "
+                                                "container FMU (fmpy.container_fmu)")
+    add_export_arguments(p, root, "the .fmu file (default <scenario>_container.fmu)")
+    p.add_argument("--input", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
+                   help="expose this input (repeat; default: every input no connection feeds)")
+    p.add_argument("--output", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
+                   help="expose this output (repeat; default: the scenario's logged variables)")
+    p.add_argument("--exchange", choices=EXCHANGES, default="step_end",
+                   help="order of the connection copies after each internal step: step_end (as this master "
+                        "and ecos: outputs as at the end of the step), feedthrough (outputs with direct "
+                        "feedthrough consistent with the inputs just copied), file (the scenario's order)")
+    p.add_argument("--parallel", action="store_true", help="step the components in parallel threads "
+                                                           "(parallelDoStep; not for pythonfmu FMUs)")
+    p.set_defaults(func=cmd_export_container)
+    p = sub.add_parser("export-cross-check", help="write the FMUs in the FMI cross-check repository layout "
+                                                  "(inputs, reference results, options, README) and validate it")
+    p.add_argument("--out", type=Path, default=root / "cross-check", help="the vendor repository folder "
+                                                                          "(default cross-check/)")
+    p.add_argument("--fmus", type=Path, default=None, help="folder of the built FMUs (default fmus/)")
+    p.add_argument("--model", action="append", choices=list(CASES), help="only this FMU (repeat)")
+    p.add_argument("--tool", default=None, help="Tool_ID folder (default: from the FMU's generationTool)")
+    p.add_argument("--tool-version", default=None, help="Tool_Version folder (default: from generationTool)")
+    p.set_defaults(func=cmd_export_cross_check)
+
+
+def cmd_export_ssp(args) -> int:
+    from .. import ssp
+    return run_export(args, ssp.export, "{name}.ssp")
+
+
+def cmd_export_osp(args) -> int:
+    from .. import osp
+    return run_export(args, osp.export, "{name}_osp",
+                      hint=lambda structure: f"run it: nfad run {structure.parent}, or cosim run {structure.parent}")
+
+
+def _exposure(items):
+    """``--input``/``--output`` items ([NAME=]COMPONENT.VARIABLE) as the exporter's mapping."""
+    if not items:
+        return None
+    mapping = {}
+    for item in items:
+        name, sep, dotted = item.partition("=")
+        mapping[name if sep else item] = dotted if sep else item
+    return mapping
+
+
+def cmd_export_container(args) -> int:
+    from .. import container
+    return run_export(args, lambda scenario, fmus, out: container.export(
+        scenario, fmus, out, inputs=_exposure(args.input), outputs=_exposure(args.output),
+        parallel_do_step=args.parallel, exchange=args.exchange), "{name}_container.fmu")
+
+
+def cmd_export_cross_check(args) -> int:
+    from .. import cross_check
+    from ..errors import ScenarioError
+    fmus = args.fmus or Path.cwd() / "fmus"
+    try:
+        folders = cross_check.export(fmus, args.out, models=args.model, tool=args.tool,
+                                     tool_version=args.tool_version)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None
+    for folder in folders:
+        print(f"wrote {folder}")
+    count, problems = cross_check.validate(args.out)
+    print(f"fmpy.cross_check.validate_vendor_repo: {len(problems)} problems in {count} FMUs")
+    for problem in problems:
+        print(f"  {problem}", file=sys.stderr)
+    if count < len(folders):
+        print(f"error: the validator found {count} of the {len(folders)} FMUs written", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return EXIT_BAD_INPUT if problems else EXIT_OK
