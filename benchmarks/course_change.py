@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 
 
 def run_master(stop: float, fmus: Path, log: bool = True) -> tuple[float, float]:
-    from cosim import scenario, simulation
+    from cosim.core import scenario, simulation
     sc = scenario.load(ROOT / "scenarios" / "course_change.toml")
     update = {"stop_time": stop}
     if not log:  # only the final heading (the CSV keeps t0 and the last row)
@@ -42,7 +42,7 @@ def run_master(stop: float, fmus: Path, log: bool = True) -> tuple[float, float]
         start = time.perf_counter()
         sim.run()
         wall = time.perf_counter() - start
-        from cosim.postprocess import read_csv
+        from cosim.analysis.results import read_csv
         heading = read_csv(sim.result_csv)["ship.heading"][-1]
     return wall, heading
 

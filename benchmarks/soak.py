@@ -37,7 +37,7 @@ def main(argv=None) -> int:
     parser.add_argument("--decimation", type=int, default=1000)
     parser.add_argument("--samples", type=int, default=10)
     args = parser.parse_args(argv)
-    from cosim import scenario, simulation
+    from cosim.core import scenario, simulation
 
     sc = scenario.load(ROOT / "scenarios" / "course_change.toml")
     sc = sc.model_copy(update={"stop_time": args.steps * sc.step,

@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     parser.add_argument("--stop", type=float, default=1000.0)
     parser.add_argument("--fmus", type=Path, default=ROOT / "fmus")
     args = parser.parse_args(argv)
-    from cosim import instance, scenario, simulation
+    from cosim.core import instance, scenario, simulation
 
     sc = scenario.load(ROOT / "scenarios" / "course_change.toml").model_copy(update={"stop_time": args.stop})
     with tempfile.TemporaryDirectory() as out:

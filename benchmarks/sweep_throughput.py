@@ -2,7 +2,7 @@
 """Throughput of ``nfad sweep``: the same sweep (8 cases of course_change by default:
 2 steering steps x 4 Monte Carlo seeds, 300 s each) run
 
-1. serially in this process (cosim.simulation, one case after the other: the floor);
+1. serially in this process (cosim.core.simulation, one case after the other: the floor);
 2. on a LocalCluster of 1 worker process, then of 2 (cases run in the worker process);
 3. optionally (``--subprocess``) on 2 workers with a fresh subprocess per case.
 
@@ -53,7 +53,7 @@ def load_avg() -> str:
 
 
 def serial(s, fmus: Path, out: Path) -> tuple[float, list]:
-    from cosim import sweep_case
+    from cosim.sweep import case as sweep_case
     rows = []
     t0 = time.perf_counter()
     for case in s.cases():

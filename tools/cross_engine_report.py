@@ -28,8 +28,9 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from cosim import osp, scenario as scenario_mod, simulation, ssp, system  # noqa: E402
-from cosim.postprocess import read_csv  # noqa: E402
+from cosim.interop import osp, ssp
+from cosim.core import scenario as scenario_mod, simulation, system  # noqa: E402
+from cosim.analysis.results import read_csv  # noqa: E402
 
 
 def logged(scenario) -> list[tuple[str, str, str]]:
@@ -149,13 +150,13 @@ def run_libcosim_ssp(scenario, fmus, work: Path) -> dict:
 
 def run_container_fmpy(scenario, fmus, work: Path) -> dict:
     """The loop as one container FMU (cosim.container, fmpy's container runtime), run by fmpy."""
-    from cosim import container
+    from cosim.interop import container
     return container.run_scenario(scenario, fmus, engine="fmpy", fmu=work / f"{scenario.name}_container.fmu")
 
 
 def run_container_ecos(scenario, fmus, work: Path) -> dict:
     """The same container FMU run by ecos."""
-    from cosim import container
+    from cosim.interop import container
     return container.run_scenario(scenario, fmus, engine="ecos", fmu=work / f"{scenario.name}_container.fmu")
 
 

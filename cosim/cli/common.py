@@ -45,7 +45,7 @@ def run_export(args, write, default_out: str, hint=None) -> int:
     variant ``args.variant``), the FMU folder, ``write(scenario, fmus, out) ->
     (written, skipped)``, and the report. Bad input raises (``main`` makes it exit 2)."""
     from ..errors import ScenarioError
-    from ..scenario import load
+    from ..core.scenario import load
     scenario = load(scenario_path(args.scenario, args.scenarios))
     if getattr(args, "variant", None) is not None:
         labels = [v.label for v in scenario.variants]

@@ -12,7 +12,7 @@ EXCHANGES = ("step_end", "feedthrough", "file")  # cosim container EXCHANGES
 
 
 def add_parsers(sub, root: Path) -> None:
-    from ..cross_check import CASES  # standard library only: `nfad --help` stays fast
+    from ..interop.cross_check import CASES  # standard library only: `nfad --help` stays fast
     exp = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive (FMUs, parameter "
                                             "sets, unit transformations, OSP step annotations)")
     add_export_arguments(exp, root, "the .ssp file (default <scenario>.ssp)")
@@ -47,12 +47,12 @@ def add_parsers(sub, root: Path) -> None:
 
 
 def cmd_export_ssp(args) -> int:
-    from .. import ssp
+    from ..interop import ssp
     return run_export(args, ssp.export, "{name}.ssp")
 
 
 def cmd_export_osp(args) -> int:
-    from .. import osp
+    from ..interop import osp
     return run_export(args, osp.export, "{name}_osp",
                       hint=lambda structure: f"run it: nfad run {structure.parent}, or cosim run {structure.parent}")
 
@@ -69,14 +69,14 @@ def _exposure(items):
 
 
 def cmd_export_container(args) -> int:
-    from .. import container
+    from ..interop import container
     return run_export(args, lambda scenario, fmus, out: container.export(
         scenario, fmus, out, inputs=_exposure(args.input), outputs=_exposure(args.output),
         parallel_do_step=args.parallel, exchange=args.exchange), "{name}_container.fmu")
 
 
 def cmd_export_cross_check(args) -> int:
-    from .. import cross_check
+    from ..interop import cross_check
     from ..errors import ScenarioError
     fmus = args.fmus or Path.cwd() / "fmus"
     try:

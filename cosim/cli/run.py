@@ -52,8 +52,8 @@ def add_parsers(sub, root: Path) -> None:
 def _load(args, cleanup: contextlib.ExitStack):
     """The scenario that ``nfad run`` was given: a TOML file, an SSP or an OSP configuration,
     with the command line's overrides applied (and validated again, naming the key)."""
-    from .. import osp, ssp
-    from ..scenario import from_dict, load
+    from ..interop import osp, ssp
+    from ..core.scenario import from_dict, load
     path = scenario_path(args.scenario, args.scenarios)
     step, stop_time = args.step, args.stop_time
     if path.suffix.lower() in (".ssp", ".ssd") or (
@@ -80,7 +80,7 @@ def _load(args, cleanup: contextlib.ExitStack):
 
 def _with_steering_step(scenario, step: float):
     from ..errors import ScenarioError
-    from ..scenario import from_dict
+    from ..core.scenario import from_dict
     if scenario.steering is None:
         raise ScenarioError(f"{scenario.name}: --steering-step needs a [steering] section in the scenario")
     data = scenario.model_dump(mode="python", by_alias=True, exclude={"source"})
@@ -89,7 +89,8 @@ def _with_steering_step(scenario, step: float):
 
 
 def cmd_run(args) -> int:
-    from .. import postprocess, simulation
+    from ..analysis import evaluate
+    from ..core import simulation
     with contextlib.ExitStack() as cleanup:
         sim = simulation.Simulation(_load(args, cleanup), fmus=args.fmus, out=args.out,
                                     logging_on=args.fmu_logging)
@@ -104,7 +105,7 @@ def cmd_run(args) -> int:
             return EXIT_INTERRUPTED
         finally:
             done()
-        report = postprocess.after_run(sim, plots=not args.no_plots)
+        report = evaluate.after_run(sim, plots=not args.no_plots)
         print(f"results in {sim.out}/ ({sim.metadata['rows']} rows, {sim.metadata['wall_time_s']:.1f} s)")
         for line in report:
             print(line)
@@ -112,7 +113,7 @@ def cmd_run(args) -> int:
 
 
 def _run_study(sim, args) -> int:
-    from .. import postprocess
+    from .. import study
     bars = []
 
     def progress(label, total):
@@ -120,8 +121,8 @@ def _run_study(sim, args) -> int:
         bars.append(done)
         return update
     try:
-        lines = postprocess.run_study(sim.scenario, sim.fmus, sim.out, progress=progress,
-                                      plots=not args.no_plots)
+        lines = study.run_study(sim.scenario, sim.fmus, sim.out, progress=progress,
+                                plots=not args.no_plots)
     finally:
         for done in bars:
             done()
@@ -133,7 +134,7 @@ def _run_study(sim, args) -> int:
 
 def cmd_list(args) -> int:
     from ..errors import ScenarioError
-    from ..scenario import load
+    from ..core.scenario import load
     for path in sorted(args.scenarios.glob("*.toml")):
         try:
             print(f"{path.stem:24s} {load(path).description}")
@@ -143,7 +144,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_inspect(args) -> int:
-    from ..model_description import read
+    from ..core.model_description import read
     fmu = read(args.fmu)
     print(f"{fmu.model_name} ({fmu.model_identifier}), FMI {fmu.fmi_version}, {fmu.generation_tool}")
     print(f"guid {fmu.guid}\nsha256 {fmu.sha256}\ndefault step {fmu.default_step}")
@@ -172,7 +173,7 @@ def _read_columns(path):
 
 def cmd_compare(args) -> int:
     from ..errors import ScenarioError
-    from ..metrics import tube_compare
+    from ..analysis.metrics import tube_compare
     ref, other = _read_columns(args.reference), _read_columns(args.result)
     signals = args.signal or [k for k in ref if k != "time" and k in other]
     if not signals:

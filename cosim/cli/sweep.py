@@ -52,7 +52,8 @@ def sweep_path(text: str, scenarios: Path) -> Path:
 
 def cmd_sweep(args) -> int:
     from ..errors import SweepError
-    from ..sweep_core import load, run
+    from ..sweep.plan import load
+    from ..sweep.runner import run
     sweep = load(sweep_path(args.sweep, args.scenarios), scenarios=args.scenarios)
     if args.dry_run:
         fmus = Path(args.fmus).resolve() if args.fmus else sweep.base.folder().parent / "fmus"

@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pytest
 
-from cosim import model_description, simulation
-from cosim import system as system_mod
-from cosim.instance import FmuCallError, Instance
-from cosim.model_description import FmuError
-from cosim.scenario import ScenarioError, from_dict
+from cosim.core import model_description, simulation
+from cosim.core import system as system_mod
+from cosim.core.instance import FmuCallError, Instance
+from cosim.core.model_description import FmuError
+from cosim.core.scenario import ScenarioError, from_dict
 
 from tests.master.conftest import ship_alone_dict, write_toml
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim import simulation
-from cosim.scenario import from_dict
+from cosim.core import simulation
+from cosim.core.scenario import from_dict
 
 STOP = 20.0
 LOOP_LINKS = [("autopilot{i}.rudder_order", "ship{i}.rudder_order"),

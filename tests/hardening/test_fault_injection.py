@@ -10,7 +10,7 @@ import signal
 
 import pytest
 
-from cosim.instance import FmuCallError
+from cosim.core.instance import FmuCallError
 
 from .conftest import REPO, nfad
 
@@ -88,8 +88,8 @@ def test_an_fmu_that_aborts_its_host_leaves_a_readable_csv_prefix(tmp_path, fmus
 
 
 def test_the_fault_parameters_are_in_every_fmu_and_refuse_a_late_change(fmus_dir, tmp_path):
-    from cosim import model_description
-    from cosim.instance import Instance
+    from cosim.core import model_description
+    from cosim.core.instance import Instance
     for name in ("ShipPlant", "Disturbances", "NfadAutopilot"):
         fmu = model_description.read(fmus_dir / f"{name}.fmu")
         assert fmu.variables["fault_time"].causality == "parameter"

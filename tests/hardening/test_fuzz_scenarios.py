@@ -23,9 +23,9 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cosim import scenario as scenario_mod
-from cosim import system as system_mod
-from cosim.scenario import ScenarioError
+from cosim.core import scenario as scenario_mod
+from cosim.core import system as system_mod
+from cosim.core.scenario import ScenarioError
 
 from tests.master.conftest import loop_dict, ship_alone_dict, to_toml, write_toml
 

@@ -23,8 +23,10 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim import cli, container, model_description, scenario as scenario_mod, simulation
-from cosim.postprocess import read_csv
+from cosim import cli
+from cosim.interop import container
+from cosim.core import model_description, scenario as scenario_mod, simulation
+from cosim.analysis.results import read_csv
 
 pytest.importorskip("ecospy")
 REPO = Path(__file__).resolve().parents[2]

@@ -10,7 +10,8 @@ import pytest
 from fmpy.cross_check import validate_result
 from fmpy.util import read_csv, read_ref_opt_file
 
-from cosim import cli, cross_check
+from cosim import cli
+from cosim.interop import cross_check
 
 pytestmark = pytest.mark.filterwarnings("ignore:Please import:DeprecationWarning")  # fmpy.cross_check
 MODELS = ["ShipPlant", "Disturbances", "NfadAutopilot"]

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import scenario, simulation
-from cosim.postprocess import read_csv
+from cosim.core import scenario, simulation
+from cosim.analysis.results import read_csv
 from tests.integration.conftest import step_ecos
 
 ecospy = pytest.importorskip("ecospy")

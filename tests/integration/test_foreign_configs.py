@@ -17,8 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import osp, scenario as scenario_mod, simulation, ssp
-from cosim.postprocess import read_csv
+from cosim.interop import osp, ssp
+from cosim.core import scenario as scenario_mod, simulation
+from cosim.analysis.results import read_csv
 from tests.integration.conftest import step_ecos
 
 REPO = Path(__file__).resolve().parents[2]

@@ -13,8 +13,8 @@ output_visibility 'communication_point'), unlike ecos ('after_step').
 import numpy as np
 import pytest
 
-from cosim import simulation
-from cosim.postprocess import read_csv
+from cosim.core import simulation
+from cosim.analysis.results import read_csv
 from tests.integration.test_osp import c_ship_case, course_change, with_current
 from tools import cross_engine_report as engines
 

@@ -12,8 +12,10 @@ from xml.etree import ElementTree as ET
 import numpy as np
 import pytest
 
-from cosim import cli, osp, scenario as scenario_mod, simulation
-from cosim.postprocess import read_csv
+from cosim import cli
+from cosim.interop import osp
+from cosim.core import scenario as scenario_mod, simulation
+from cosim.analysis.results import read_csv
 
 REPO = Path(__file__).resolve().parents[2]
 NS = {"s": osp.SYSTEM_NS, "m": osp.MODEL_NS}
@@ -372,7 +374,8 @@ def test_cli_run_step_and_stop_time_reach_the_osp_importer_and_toml_scenarios(fm
 
 
 def test_ssp_and_osp_exports_share_the_t0_values_and_the_not_exported_wording(fmus, tmp_path):
-    from cosim import ssp, system as system_mod
+    from cosim.interop import ssp
+    from cosim.core import system as system_mod
     sc = course_change(events=[{"time": 0.0, "set": {"autopilot.heading_setpoint": 0.5}},
                                {"time": 100.0, "set": {"autopilot.heading_setpoint": 0.2}}])
     structure, osp_skipped = osp.export(sc, fmus, tmp_path / "cfg")

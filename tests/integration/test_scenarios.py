@@ -6,8 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from cosim import cli, postprocess, scenario as scenario_mod, system as system_mod
-from cosim.simulation import Simulation
+from cosim import cli
+from cosim.analysis.results import read_csv
+from cosim.core import scenario as scenario_mod, system as system_mod
+from cosim.core.simulation import Simulation
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
@@ -77,5 +79,5 @@ def test_long_scenarios_run_shortened(name, fmus, tmp_path):
         assert sim.metadata["time_reached"] == 40.0
         meta = json.loads(sim.metadata_json.read_text())
         assert all(len(f["sha256"]) == 64 for f in meta["fmus"].values())
-        columns = postprocess.read_csv(sim.result_csv)
+        columns = read_csv(sim.result_csv)
         assert columns["time"][-1] == 40.0 and math.isfinite(columns["ship.heading"][-1])

@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import cli, scenario as scenario_mod, simulation, ssp
-from cosim.postprocess import read_csv
+from cosim import cli
+from cosim.core import scenario as scenario_mod, simulation
+from cosim.interop import ssp
+from cosim.analysis.results import read_csv
 from tests.integration.conftest import step_ecos
 
 ecospy = pytest.importorskip("ecospy")
@@ -96,7 +98,7 @@ def _own_fmus(fmus, folder):
 
 
 def test_two_fmus_with_one_file_name_are_kept_apart(fmus, tmp_path):
-    from cosim import model_description
+    from cosim.core import model_description
     alt = tmp_path / "alt"
     alt.mkdir()
     shutil.copyfile(fmus / "Disturbances.fmu", alt / "ShipPlant.fmu")  # another model, the same file name
@@ -138,7 +140,7 @@ def test_unpacked_archives_do_not_outlive_their_use(fmus, tmp_path, monkeypatch)
     temp = tmp_path / "tmp"
     temp.mkdir()
     # a library caller without work_dir: the folder lasts until the interpreter exits
-    script = ("import sys; from cosim import ssp; sc = ssp.load(sys.argv[1]); "
+    script = ("import sys; from cosim.interop import ssp; sc = ssp.load(sys.argv[1]); "
               "from pathlib import Path; print(Path(sc.components['ship'].fmu).parent.parent); "
               "assert Path(sc.components['ship'].fmu).is_file()")
     done = subprocess.run([sys.executable, "-c", script, str(archive)], capture_output=True, text=True,

@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from cosim import scenario as scenario_mod
-from cosim import simulation
+from cosim.core import scenario as scenario_mod
+from cosim.core import simulation
 
 REPO = Path(__file__).resolve().parents[2]
 

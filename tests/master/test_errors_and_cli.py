@@ -10,8 +10,8 @@ import sys
 
 import pytest
 
-from cosim import simulation
-from cosim.instance import FmuCallError
+from cosim.core import simulation
+from cosim.core.instance import FmuCallError
 
 from .conftest import REPO, build_scenario, loop_dict, read_rows  # fixture fmi_calls: conftest
 
@@ -67,8 +67,8 @@ def test_an_error_at_initialization(fmus_dir, tmp_path):
 
 def test_the_instance_state_machine_after_an_error(fmus_dir, tmp_path):
     """Between the failing call and the master's clean-up: 'error' allows getters only."""
-    from cosim.instance import Instance
-    from cosim import model_description
+    from cosim.core.instance import Instance
+    from cosim.core import model_description
     interface = model_description.read(fmus_dir / "ShipPlant.fmu")
     inst = Instance("lonely_ship", interface, tmp_path)
     try:

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim import simulation, system
-from cosim.scenario import ScenarioError
+from cosim.core import simulation, system
+from cosim.core.scenario import ScenarioError
 
 from .conftest import build_scenario, read_columns, run, ship_alone_dict
 from .test_units import pid_ship

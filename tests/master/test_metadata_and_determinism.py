@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from cosim import scenario as scenario_mod
-from cosim import simulation
+from cosim.core import scenario as scenario_mod
+from cosim.core import simulation
 
 from .conftest import REPO, build_scenario, loop_dict, read_columns
 

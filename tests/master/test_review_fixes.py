@@ -10,9 +10,9 @@ import time
 
 import pytest
 
-from cosim import simulation, system, units
-from cosim.model_description import UnitDefinition
-from cosim.scenario import ScenarioError
+from cosim.core import simulation, system, units
+from cosim.core.model_description import UnitDefinition
+from cosim.core.scenario import ScenarioError
 
 from tests.master.conftest import REPO, build_scenario, loop_dict, read_rows, ship_alone_dict, write_toml
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from cosim import scenario as scenario_mod
-from cosim.scenario import ScenarioError
+from cosim.core import scenario as scenario_mod
+from cosim.core.scenario import ScenarioError
 
 from .conftest import loop_dict, write_toml
 
@@ -176,7 +176,7 @@ def test_every_problem_of_a_file_is_reported_at_once():
 
 def test_a_misspelt_metric_key_is_refused():
     import numpy as np
-    from cosim import postprocess
+    from cosim.analysis import evaluate
     data = loop_dict(stop_time=10.0)
     data["metrics"] = {"course_keeping": {"heading": "ship.heading", "rudder": "autopilot.rudder_order",
                                           "setpoint_dge": 50.0}}
@@ -189,7 +189,7 @@ def test_a_misspelt_metric_key_is_refused():
     columns = {"time": t, "ship.heading": np.radians(50.0) * np.minimum(t / 5.0, 1.0),
                "autopilot.rudder_order": np.zeros_like(t)}
     with pytest.raises(Exception, match="setpoint_dge"):
-        postprocess.evaluate(sc, columns)
+        evaluate.evaluate(sc, columns)
 
 
 def test_variant_parameters_survive_a_component_replacement():

@@ -15,7 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim import metrics, simulation
+from cosim.analysis import metrics
+from cosim.core import simulation
 
 from .conftest import build_scenario, loop_dict, read_columns
 

@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from cosim import simulation, system
-from cosim.scenario import ScenarioError
+from cosim.core import simulation, system
+from cosim.core.scenario import ScenarioError
 
 from .conftest import build_scenario, loop_dict, read_columns, ship_alone_dict
 

@@ -5,10 +5,10 @@ import math
 
 import pytest
 
-from cosim import simulation, system
-from cosim.instance import FmuCallError, Instance
-from cosim.model_description import read
-from cosim.scenario import ScenarioError
+from cosim.core import simulation, system
+from cosim.core.instance import FmuCallError, Instance
+from cosim.core.model_description import read
+from cosim.core.scenario import ScenarioError
 
 from .conftest import build_scenario, loop_dict
 

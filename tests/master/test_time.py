@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from cosim import simulation
+from cosim.core import simulation
 
 from .conftest import build_scenario, read_rows, run, ship_alone_dict
 

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from cosim import system, units
-from cosim.model_description import UnitDefinition
+from cosim.core import system, units
+from cosim.core.model_description import UnitDefinition
 
 from .conftest import build_scenario, read_columns, run
 
@@ -88,8 +88,8 @@ def test_an_undeclared_unit_needs_assume_unit_on_the_connection(fmus_dir, c_fmus
     """A third-party input without a unit (the C PID's course_meas_deg with its unit
     removed from the description as read): refused unless the connection says what it means."""
     import dataclasses
-    from cosim import model_description
-    from cosim.scenario import ScenarioError
+    from cosim.core import model_description
+    from cosim.core.scenario import ScenarioError
     real_read = model_description.read
 
     def read_without_unit(path):

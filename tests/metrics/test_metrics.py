@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim import metrics as M
+from cosim.analysis import metrics as M
 
 D = math.radians
 

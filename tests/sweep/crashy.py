@@ -4,7 +4,7 @@ steps), as a crashing FMU would; every other case runs normally."""
 import os
 import signal
 
-from cosim import sweep_case
+from cosim.sweep import case as sweep_case
 
 CRASH_VALUE = 13.0
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import math
 
-from cosim import cli, simulation
+from cosim import cli
+from cosim.core import simulation
 from tests.sweep.test_sweep_file import load, problem
 
 

@@ -11,8 +11,12 @@ import time
 
 import pytest
 
-from cosim import cli, postprocess, simulation, sweep
-from cosim.sweep_case import _clean
+from cosim import cli, sweep
+from cosim.analysis.evaluate import evaluate
+from cosim.analysis.results import read_csv
+from cosim.core.metric_kinds import HEADLINE
+from cosim.core import simulation
+from cosim.sweep.case import _clean
 from tests.sweep.conftest import write_sweep
 
 SMALL = """
@@ -29,9 +33,9 @@ def alone(s, case, fmus, folder) -> dict:
     """The same case run on its own with cosim.simulation, in this process."""
     scenario = s.case_scenario(case)
     sim = simulation.run(scenario, fmus=fmus, out=folder / case.label)
-    columns = postprocess.read_csv(sim.result_csv)
-    metrics = postprocess.evaluate(scenario, columns)["course_keeping"]
-    out = {k: _clean(metrics[k]) for k in postprocess.HEADLINE["course_keeping"]}
+    columns = read_csv(sim.result_csv)
+    metrics = evaluate(scenario, columns)["course_keeping"]
+    out = {k: _clean(metrics[k]) for k in HEADLINE["course_keeping"]}
     out["autopilot.energy_J_final"] = _clean(columns["autopilot.energy_J"][-1])
     return out
 

@@ -42,23 +42,14 @@ status "failed" and its error; the others go on. Ctrl-C stops the running cases 
 next step (status "interrupted"), closes the cluster and writes the table of what
 finished.
 """
-from __future__ import annotations
+from .plan import Sweep, from_dict, load
+from .runner import ISOLATIONS, RESOURCE, STOP_FILE, TABLE_FORMATS, Cluster, SweepResult, default_workers, run
+from .spec import (DEFAULT_FINALS, DEFAULT_PLOT_METRICS, MAX_CASES, SPECIAL_AXES, Axis, Case, PlotSpec,
+                   SweepFile, monte_carlo_seeds, parse_axis)
+from .table import read_table, table_columns, write_table
+from ..errors import SweepError
 
-import sys
-from pathlib import Path
-
-# the API lives in cosim.sweep_core (pydantic, dask, ...): imported on first use, so that
-# `nfad --help` (which imports this module for its subcommand) stays fast
-_CORE_NAMES = ("SweepError", "SweepFile", "PlotSpec", "Axis", "Case", "Sweep", "SweepResult", "Cluster",
-               "load", "from_dict", "run", "parse_axis", "monte_carlo_seeds", "write_table", "read_table",
-               "table_columns", "default_workers", "SPECIAL_AXES", "RESOURCE", "STOP_FILE", "MAX_CASES",
-               "DEFAULT_FINALS", "DEFAULT_PLOT_METRICS")
-TABLE_FORMATS = ("csv", "parquet")
-ISOLATIONS = ("worker", "subprocess")
-
-
-def __getattr__(name):
-    if name in _CORE_NAMES:
-        from . import sweep_core
-        return getattr(sweep_core, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["DEFAULT_FINALS", "DEFAULT_PLOT_METRICS", "ISOLATIONS", "MAX_CASES", "RESOURCE", "SPECIAL_AXES",
+           "STOP_FILE", "TABLE_FORMATS", "Axis", "Case", "Cluster", "PlotSpec", "Sweep", "SweepError",
+           "SweepFile", "SweepResult", "default_workers", "from_dict", "load", "monte_carlo_seeds",
+           "parse_axis", "read_table", "run", "table_columns", "write_table"]

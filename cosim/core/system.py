@@ -74,7 +74,7 @@ class System:
         self.single_rate = all(m == 1 for m in self.multiples.values())
 
 
-def _value(component: str, var: Variable, raw, interface: FmuInterface, where: str):
+def checked_value(component: str, var: Variable, raw, interface: FmuInterface, where: str):
     """Check and convert one parameter/start/event value for ``var``."""
     if isinstance(raw, Quantity):
         if var.type != "Real":
@@ -169,7 +169,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                             f"expected one of {', '.join(allowed)}")
             return None
         try:
-            return Setting(target, _value(component, target.variable, raw, interfaces[component], where))
+            return Setting(target, checked_value(component, target.variable, raw, interfaces[component], where))
         except (ScenarioError, units.UnitError) as error:
             problems.append(str(error))
             return None
@@ -233,7 +233,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 continue
             raw = ev.when.above if ev.when.above is not None else ev.when.below
             try:
-                threshold = _value(watched.component, watched.variable, raw,
+                threshold = checked_value(watched.component, watched.variable, raw,
                                    interfaces[watched.component], f"events[{i}].when")
             except (ScenarioError, units.UnitError) as error:
                 problems.append(str(error))

@@ -20,7 +20,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, f
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
                        fmi2ValueReference)
 
-from .errors import STATUS, FmuCallError
+from ..errors import FmuCallError
 from .model_description import FmuInterface
 
 # the C types of the batched accessors (String goes through fmpy's own methods)

@@ -1,5 +1,5 @@
 """One case of a sweep, run in the current process (a Dask worker) or in a fresh
-subprocess (``python -m cosim.sweep_case < spec.json``).
+subprocess (``python -m cosim.sweep.case < spec.json``).
 
 A case is a whole scenario (already expanded by :mod:`cosim.sweep`) plus where to
 write it. :func:`run_case` never raises for a case that fails: it returns the table row
@@ -81,21 +81,18 @@ def run_case(spec: dict) -> dict:
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     sim = None
     try:
-        from . import postprocess
-        from .scenario import from_dict
-        from .simulation import Simulation
+        from ..analysis.evaluate import evaluate_run, headline
+        from ..analysis.results import read_csv
+        from ..core.scenario import from_dict
+        from ..core.simulation import Simulation
         source = Path(spec["source"]) if spec.get("source") else None
         scenario = from_dict(spec["scenario"], f"{spec['source']} (sweep case {spec['label']})", source)
         # the FMUs are extracted under the case's folder: if the process dies, died_row removes them
         sim = Simulation(scenario, fmus=spec["fmus"], out=spec["out"], work_dir=Path(spec["out"]) / WORK)
         sim.run(progress=_Watch(spec.get("timeout"), spec.get("stop_file")))
-        columns = postprocess.read_csv(sim.result_csv)
-        results = postprocess.evaluate(scenario, columns) if scenario.metrics else {}
-        (sim.out / f"{scenario.name}.metrics.json").write_text(json.dumps(results, indent=2) + "\n")
-        for kind, values in results.items():
-            for key in postprocess.HEADLINE.get(kind, []):
-                if key in values:
-                    row[key] = _clean(values[key])
+        columns = read_csv(sim.result_csv)
+        results, _ = evaluate_run(scenario, columns, sim.out)
+        row.update((key, _clean(value)) for _, key, value in headline(results))
         for column in spec.get("final_values") or []:
             if column in columns and len(columns[column]):
                 row[f"{column}_final"] = _clean(columns[column][-1])
@@ -160,7 +157,7 @@ def run_in_subprocess(spec: dict) -> dict:
     env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
     timeout = spec.get("timeout")
     try:
-        proc = subprocess.run([sys.executable, "-m", "cosim.sweep_case"], input=json.dumps(spec),
+        proc = subprocess.run([sys.executable, "-m", "cosim.sweep.case"], input=json.dumps(spec),
                               text=True, capture_output=True, env=env,
                               timeout=None if timeout is None else timeout + 30.0,
                               preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)

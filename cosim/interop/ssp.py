@@ -31,8 +31,8 @@ from typing import Optional
 from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
-from . import system as system_mod
-from .scenario import Scenario, ScenarioError, from_dict
+from ..core import system as system_mod
+from ..core.scenario import Scenario, ScenarioError, from_dict
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -50,7 +50,7 @@ def _q(prefix: str, tag: str) -> str:
     return f"{{{NS[prefix]}}}{tag}"
 
 
-def _value_text(vtype: str, value) -> str:
+def value_text(vtype: str, value) -> str:
     if vtype == "Boolean":
         return "true" if value else "false"
     if vtype == "Real":
@@ -192,7 +192,7 @@ def _parameter_set(values: dict) -> str:
     parameters = ET.SubElement(root, _q("ssv", "Parameters"))
     for name, (vtype, value) in values.items():
         parameter = ET.SubElement(parameters, _q("ssv", "Parameter"), {"name": name})
-        ET.SubElement(parameter, _q("ssv", vtype), {"value": _value_text(vtype, value)})
+        ET.SubElement(parameter, _q("ssv", vtype), {"value": value_text(vtype, value)})
     return ET.tostring(root, encoding="unicode", xml_declaration=True)
 
 
@@ -231,7 +231,7 @@ def _uri_path(source: str, base: Path, where: str) -> Path:
 
 def _ssd_units(root) -> dict:
     """The ssd:Units of the SSD (SSP 1.0 5.5, ssc:Unit/ssc:BaseUnit), as UnitDefinitions."""
-    from .model_description import BASE_UNITS, UnitDefinition
+    from ..core.model_description import BASE_UNITS, UnitDefinition
     found = {}
     for unit in root.findall("ssd:Units/ssc:Unit", NS):
         base = unit.find("ssc:BaseUnit", NS)
@@ -379,7 +379,7 @@ def loaded(archive, **options):
 
 def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float], stop_time: Optional[float],
           parameter_set: Optional[str]) -> Scenario:
-    from . import model_description
+    from ..core import model_description
     archive = Path(archive)
     where = str(archive)
     if not archive.exists():
@@ -592,7 +592,7 @@ def _parameter_value(parameter, interface, variable: str, at: str):
 def _check_connector_units(interfaces: dict, connectors: dict, ssd_units: dict, where: str) -> None:
     """A connector's unit (SSP 1.0 5.3.3, resolved with ssd:Units) must be the FMU
     variable's (or stand for a variable without one): this master converts by the FMUs' units."""
-    from . import units
+    from ..core import units
     for component, declared in connectors.items():
         interface = interfaces[component]
         for name, unit in declared.items():

@@ -1,11 +1,11 @@
 """What the sweep installs on the Dask workers (imports distributed, so it is kept out
-of :mod:`cosim.sweep_case`, which case subprocesses import)."""
+of :mod:`cosim.sweep.case`, which case subprocesses import)."""
 from __future__ import annotations
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
 # imported once per worker process when it starts (or restarts), not by its first case
-PRELOAD = ("cosim.simulation", "cosim.postprocess", "cosim.sweep_case")
+PRELOAD = ("cosim.core.simulation", "cosim.analysis.evaluate", "cosim.sweep.case")
 
 
 class CaseWorker(WorkerPlugin):

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 import shutil
-import sys as _sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional

@@ -8,7 +8,7 @@ from itertools import product
 from pathlib import Path
 from typing import Optional
 
-from .scenario import _slug
+from ..core.scenario import slug
 
 MAX_PANELS = 12
 
@@ -26,11 +26,11 @@ def _number(v) -> Optional[float]:
 def default_specs(sweep, rows: list) -> list:
     """(metric, x, lines): the headline metrics against the non-seed axis with the most
     values, one line per value of the next one."""
-    from .sweep import DEFAULT_PLOT_METRICS
+    from .spec import DEFAULT_PLOT_METRICS
     present = {k for r in rows if r.get("status") == "ok" for k, v in r.items() if _number(v) is not None}
     metrics = [m for m in DEFAULT_PLOT_METRICS if m in present]
     if not metrics:
-        from .postprocess import HEADLINE
+        from ..core.metric_kinds import HEADLINE
         metrics = [k for keys in HEADLINE.values() for k in keys if k in present][:3]
     plain = sorted((a for a in sweep.axes if not a.is_seed and len(a.values) > 1),
                    key=lambda a: -len(a.values))
@@ -122,7 +122,7 @@ def plot_metric(sweep, rows: list, metric: str, x: str, lines: Optional[str], ou
     note = f"\nmean over {', '.join(seeds)} (band: min-max, dots: each)" if seeds else ""
     fig.suptitle(f"{sweep.name}: {metric} against {x}{note}", fontsize=9)
     fig.tight_layout()
-    path = Path(out) / f"{sweep.name}_{_slug(metric)}_vs_{_slug(x)}.png"
+    path = Path(out) / f"{sweep.name}_{slug(metric)}_vs_{slug(x)}.png"
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path

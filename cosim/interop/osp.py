@@ -40,7 +40,7 @@ from typing import Optional
 from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
-from .errors import ScenarioError
+from ..errors import ScenarioError
 
 SYSTEM_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 MODEL_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.1"
@@ -95,7 +95,7 @@ class Group:
 
 def quantity(var, definitions: dict) -> Optional[str]:
     """The OSP-IS group type for a Real variable's unit, or None."""
-    from . import units
+    from ..core import units
     if var.type != "Real" or not var.unit:
         return None
     resolved = units.resolve(var.unit, definitions)
@@ -154,7 +154,7 @@ def groups(interface) -> list[Group]:
 
 
 def _model_description_xml(interface, model_groups: list[Group]) -> str:
-    from . import model_description, units
+    from ..core import model_description, units
     root = ET.Element("OspModelDescription", {"xmlns": MODEL_NS, "version": "1.0"})
     used = sorted({g.unit for g in model_groups if g.unit})
     if used:
@@ -184,7 +184,7 @@ def _model_description_xml(interface, model_groups: list[Group]) -> str:
 
 def not_exported(scenario, sys) -> list[str]:
     """What the OSP configuration cannot hold, each naming the scenario item at fault (the
-    items SSP cannot hold either are worded by cosim.ssp.not_exported)."""
+    items SSP cannot hold either are worded by cosim.interop.ssp.not_exported)."""
     from .ssp import not_exported as not_in_either
     skipped = not_in_either(scenario, "OSP-IS")
     slow = [f"{n} ({m * scenario.step:g} s)" for n, m in sys.multiples.items() if m > 1]
@@ -203,7 +203,7 @@ def not_exported(scenario, sys) -> list[str]:
 
 def _copy_fmus(sys, folder: Path) -> dict:
     """Copy each distinct FMU into ``folder`` (a subfolder named after the component when
-    another FMU has the same file name or modelName: cosim.ssp.fmu_places); component ->
+    another FMU has the same file name or modelName: cosim.interop.ssp.fmu_places); component ->
     path in the folder. An FMU already there (``folder`` is its own folder) is not copied."""
     from .ssp import fmu_places
     where = {}
@@ -221,9 +221,9 @@ def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
     """Write the OSP configuration of ``scenario`` into ``folder``; return the path of its
     OspSystemStructure.xml and the list of what could not be exported. Raises
     ScenarioError (naming the component and variable) for values OSP-IS cannot hold."""
-    from . import system as system_mod
+    from ..core import system as system_mod
     # shared with SSP: one spelling of typed values (xs:double, xs:boolean), the t0 values
-    from .ssp import _value_text, initial_values, t0_settings
+    from .ssp import value_text, initial_values, t0_settings
     sys = system_mod.build(scenario, fmus_folder)
     skipped = not_exported(scenario, sys)
     for s in t0_settings(sys):
@@ -257,7 +257,7 @@ def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
             values = ET.SubElement(simulator, _s("InitialValues"))
             for name, (vtype, value) in settings[component].items():
                 initial = ET.SubElement(values, _s("InitialValue"), {"variable": name})
-                ET.SubElement(initial, _s(vtype), {"value": _value_text(vtype, value)})
+                ET.SubElement(initial, _s(vtype), {"value": value_text(vtype, value)})
 
     grouped, plain, transformed = _connections(sys, model_groups)
     if transformed:
@@ -282,7 +282,7 @@ def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
         ET.SubElement(connection, _s("VariableGroup"), {"simulator": a, "name": ga})
         ET.SubElement(connection, _s("VariableGroup"), {"simulator": b, "name": gb})
     ET.indent(root)
-    comment = f"<!-- scenario {scenario.name!r}: {scenario.description} (exported by cosim.osp) -->\n"
+    comment = f"<!-- scenario {scenario.name!r}: {scenario.description} (exported by cosim.interop.osp) -->\n"
     text = ET.tostring(root, encoding="unicode", xml_declaration=True)
     declaration, _, body = text.partition("\n")
     structure = folder / STRUCTURE_FILE
@@ -443,8 +443,8 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     libcosim's: a slower simulator's outputs are passed on at its communication points
     (output_visibility 'communication_point'; libcosim's fixed_step_algorithm transfers a
     connection when the step counter is a multiple of both ends' decimation factors)."""
-    from . import model_description, system as system_mod
-    from .scenario import from_dict
+    from ..core import model_description, system as system_mod
+    from ..core.scenario import from_dict
     path = Path(path)
     structure = path / STRUCTURE_FILE if path.is_dir() else path
     where = str(structure)

@@ -1,6 +1,6 @@
 """The Python API of the master (the CLI is a thin user of it).
 
-    from cosim import simulation
+    from cosim.core import simulation
     with simulation.Simulation("scenarios/course_change.toml", fmus="fmus", out="results/cc") as sim:
         sim.run()                       # or: sim.initialize(); sim.step(); sim.get("ship.heading")
     print(sim.result_csv, sim.metadata["status"])
@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Callable, Optional, Union
 
 from . import algorithms, recorder, scenario as scenario_mod, system as system_mod
-from .errors import SimulationError
+from ..errors import SimulationError
 from .instance import Instance
 from .scenario import Scenario
 from .system import Endpoint, Setting

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import UnitError
+from ..errors import UnitError
 from .model_description import BASE_UNITS, UnitDefinition
 
 

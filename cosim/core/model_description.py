@@ -9,7 +9,7 @@ from typing import Optional
 
 import fmpy
 
-from .errors import FmuError
+from ..errors import FmuError
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 

@@ -58,7 +58,7 @@ def tool_versions() -> dict:
             versions[package] = __import__(package).__version__
         except Exception:  # noqa: BLE001
             versions[package] = None
-    from . import __version__
+    from .. import __version__
     versions["cosim"] = __version__
     return versions
 

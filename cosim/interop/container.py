@@ -1,7 +1,8 @@
 """Container FMUs: a scenario's closed loop exported as ONE FMI 2.0 co-simulation FMU
 (``fmpy.container_fmu``), so that any FMI importer can run the whole loop as a block.
 
-    from cosim import container, scenario
+    from cosim.core import scenario
+    from cosim.interop import container
     sc = scenario.load("scenarios/course_change.toml")
     fmu, skipped = container.export(sc, "fmus", "course_change_container.fmu")
     signals = container.run_in_fmpy(fmu, stop_time=300.0)   # {"time": ..., "ship.heading": ...}
@@ -51,8 +52,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
-from .errors import ContainerError, ScenarioError
-from .scenario import Scenario
+from ..errors import ContainerError
+from ..core.scenario import Scenario
 
 CONTAINER_JSON = "resources/container.json"
 _RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32"}  # FMI 2 names -> the runtime's names
@@ -67,7 +68,7 @@ class Exposed:
     name: str
     causality: str  # parameter | input | output
     component: str
-    variable: object  # cosim.model_description.Variable
+    variable: object  # cosim.core.model_description.Variable
     start: object = None
 
 
@@ -95,7 +96,7 @@ def _start_text(vtype: str, value) -> Optional[str]:
 
 def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None):
     """Check that ``scenario`` fits a container; return (system, [Exposed], skipped)."""
-    from . import system as system_mod
+    from ..core import system as system_mod
     sys = system_mod.build(scenario, fmus_folder)
     source = str(scenario.source or scenario.name)
     problems, skipped = [], []
@@ -371,7 +372,7 @@ def _build(scenario, sys, exposed, skipped, out: Path, work: Path, parallel_do_s
     md = ModelDescription(
         fmiVersion="2.0", modelName=scenario.name, instantiationToken=token,
         description=(scenario.description or scenario.name)[:500],
-        generationTool=f"nfad cosim.container (fmpy {fmpy.__version__} container_fmu)",
+        generationTool=f"nfad cosim.interop.container (fmpy {fmpy.__version__} container_fmu)",
         unitDefinitions=[units[u] for u in sorted(used_units) if u in units],
         defaultExperiment=DefaultExperiment(startTime=repr(scenario.start_time),
                                             stopTime=repr(scenario.stop_time), stepSize=repr(scenario.step)),

@@ -52,15 +52,15 @@ from typing import Any, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from ..errors import ScenarioError
+from .metric_kinds import METRIC_KEYS, METRIC_SIGNALS
 
-from .errors import ScenarioError  # noqa: E402,F401 - defined there, raised and re-exported here
 
-
-class _Strict(BaseModel):
+class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
 
-class Quantity(_Strict):
+class Quantity(Strict):
     value: float
     unit: str
 
@@ -68,14 +68,6 @@ class Quantity(_Strict):
 Value = Union[float, int, bool, str, Quantity]
 
 
-# [metrics.KIND]: required and optional keys (the values of the signal keys are logged columns)
-METRIC_KEYS = {
-    "course_keeping": ({"heading", "rudder"}, {"setpoint_deg", "change_time"}),
-    "turning_circle": ({"heading", "north", "east", "length"}, {"execute_time"}),
-    "zigzag": ({"heading", "rudder", "angle_deg"}, {"north", "east"}),
-    "pullout": ({"heading", "yaw_rate", "release_time"}, {"north", "east"}),
-}
-METRIC_SIGNALS = {"heading", "rudder", "north", "east", "yaw_rate"}
 
 
 def check_metric(kind: str, spec: dict) -> None:
@@ -96,19 +88,19 @@ def check_metric(kind: str, spec: dict) -> None:
             raise ValueError(f"metrics.{kind}.{key}: expected a number, got {value!r}")
 
 
-def _dotted(name: str, what: str) -> str:
+def dotted(name: str, what: str) -> str:
     if name.count(".") < 1 or name.startswith(".") or name.endswith("."):
         raise ValueError(f"{what} must be 'component.variable', got {name!r}")
     return name
 
 
-class Component(_Strict):
+class Component(Strict):
     fmu: str
     step: Optional[float] = Field(None, gt=0.0)  # s; an integer multiple of the base step
     parameters: dict[str, Value] = {}
 
 
-class Connection(_Strict):
+class Connection(Strict):
     source: str = Field(alias="from")
     target: str = Field(alias="to")
     assume_unit: Optional[str] = None
@@ -116,10 +108,10 @@ class Connection(_Strict):
     @field_validator("source", "target")
     @classmethod
     def _endpoints(cls, v, info):
-        return _dotted(v, info.field_name)
+        return dotted(v, info.field_name)
 
 
-class Condition(_Strict):
+class Condition(Strict):
     """``variable`` crosses a threshold: above (>=) or below (<=) a value."""
     variable: str
     above: Optional[Union[float, Quantity]] = None
@@ -127,13 +119,13 @@ class Condition(_Strict):
 
     @model_validator(mode="after")
     def _one(self):
-        _dotted(self.variable, "a condition variable")
+        dotted(self.variable, "a condition variable")
         if (self.above is None) == (self.below is None):
             raise ValueError("a condition needs exactly one of 'above' and 'below'")
         return self
 
 
-class Event(_Strict):
+class Event(Strict):
     """Set values at a time, or when a condition first holds. Conditional events form
     a sequence in file order: each is armed once the previous conditional one fired
     (a zig-zag: rudder to port when the heading is 10 deg to starboard, then ...)."""
@@ -145,7 +137,7 @@ class Event(_Strict):
     @classmethod
     def _targets(cls, v):
         for name in v:
-            _dotted(name, "an event target")
+            dotted(name, "an event target")
         if not v:
             raise ValueError("an event must set at least one variable")
         return v
@@ -157,18 +149,18 @@ class Event(_Strict):
         return self
 
 
-class Steering(_Strict):
+class Steering(Strict):
     step: float = Field(ge=0.0)
     component: Optional[str] = None
     parameter: Optional[str] = None
 
 
-class Logged(_Strict):
+class Logged(Strict):
     variable: str
     unit: Optional[str] = None  # log in this unit (converted from the variable's)
 
 
-class Logging(_Strict):
+class Logging(Strict):
     """``variables``: a list of 'component.variable' (the column is the name), or a table
     column -> 'component.variable' or column -> { variable, unit } (columns with the same
     meaning across FMUs with other names or units, e.g. for a swapped component)."""
@@ -180,7 +172,7 @@ class Logging(_Strict):
     def _names(cls, v):
         items = v.values() if isinstance(v, dict) else v
         for item in items:
-            _dotted(item.variable if isinstance(item, Logged) else item, "a logged variable")
+            dotted(item.variable if isinstance(item, Logged) else item, "a logged variable")
         return v
 
     @field_validator("variables")
@@ -202,7 +194,7 @@ class Logging(_Strict):
                 for column, item in self.variables.items()]
 
 
-class Compare(_Strict):
+class Compare(Strict):
     """Tube comparison of every variant's logged columns with one variant's."""
     reference: str  # a variant label
     signals: list[str]  # logged columns
@@ -211,7 +203,7 @@ class Compare(_Strict):
     time_tol: float = Field(0.0, ge=0.0)
 
 
-class Variant(_Strict):
+class Variant(Strict):
     """One case of a study: the scenario with these changes."""
     label: str
     steering_step: Optional[float] = Field(None, ge=0.0)
@@ -227,11 +219,11 @@ class Variant(_Strict):
     @classmethod
     def _names(cls, v):
         for name in v:
-            _dotted(name, "a variant parameter")
+            dotted(name, "a variant parameter")
         return v
 
 
-class Scenario(_Strict):
+class Scenario(Strict):
     name: str
     description: str = ""
     stop_time: float = Field(gt=0.0)
@@ -301,7 +293,7 @@ class Scenario(_Strict):
         """This scenario with one variant's changes applied (validated again)."""
         data = self.model_dump(mode="python", by_alias=True,
                                exclude={"source", "variants", "references", "compare"})
-        data["name"] = f"{self.name}_{_slug(variant.label)}"[:100]
+        data["name"] = f"{self.name}_{slug(variant.label)}"[:100]
         if variant.steering is not None:
             data["steering"] = variant.steering.model_dump(mode="python", by_alias=True)
         if variant.steering_step is not None:
@@ -335,7 +327,7 @@ class Scenario(_Strict):
         return self.source.parent if self.source is not None else Path.cwd()
 
 
-def _slug(text: str) -> str:
+def slug(text: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in text).strip("_").lower() or "case"
 
 
@@ -343,7 +335,7 @@ def _where(location: tuple) -> str:
     return ".".join(str(p) for p in location) or "(top level)"
 
 
-def _explain(error: ValidationError, source: str) -> str:
+def explain(error: ValidationError, source: str) -> str:
     lines = []
     for problem in error.errors():
         key = _where(problem["loc"])
@@ -363,7 +355,7 @@ def from_dict(data: dict, source: str = "<scenario>", path: Optional[Path] = Non
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as error:
-        raise ScenarioError(_explain(error, source)) from None
+        raise ScenarioError(explain(error, source)) from None
     scenario.source = path
     return scenario
 
@@ -397,7 +389,3 @@ def fmu_path(scenario: Scenario, component: str, fmus_folder: Optional[Path]) ->
         text = text.replace("{fmus}", str(fmus_folder))
     path = Path(text)
     return path if path.is_absolute() else (scenario.folder() / path)
-
-
-def is_finite_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)

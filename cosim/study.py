@@ -1,0 +1,68 @@
+"""Studies: a scenario's ``[[variants]]``, the same scenario with changes, one run each, one
+table (CSV and Markdown), a tube comparison with a reference variant, and plots."""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from .analysis import metrics
+from .analysis.evaluate import evaluate_run, headline
+from .analysis.plots import overlay_plots, run_plots
+from .analysis.results import read_csv
+from .analysis.tables import markdown_table
+from .core.scenario import Scenario
+from .core.simulation import Simulation
+
+
+def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> list[str]:
+    """Run every variant of the scenario; write a table (CSV and Markdown) and plots."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, runs, lines = [], [], []
+    for variant in scenario.variants:
+        case = scenario.with_variant(variant)
+        sim = Simulation(case, fmus=fmus, out=out / case.name)
+        sim.run(progress=progress(variant.label, case.ticks) if progress else None)
+        columns = read_csv(sim.result_csv)
+        results, _ = evaluate_run(case, columns, sim.out)
+        row = {"case": variant.label, "wall_time_s": round(sim.metadata["wall_time_s"], 2)}
+        row.update((key, value) for _, key, value in headline(results))
+        rows.append(row)
+        runs.append((variant, columns))
+    if scenario.compare is not None:
+        lines += _compare_variants(scenario, runs, rows)
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    table_csv = out / f"{scenario.name}.table.csv"
+    with table_csv.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(rows)
+    table_md = out / f"{scenario.name}.table.md"
+    table_md.write_text(markdown_table(rows, keys, scenario.references) + "\n")
+    lines.append(f"table: {table_csv}")
+    lines.append(table_md.read_text())
+    if plots:
+        lines += [f"plot: {p}" for p in overlay_plots(scenario, runs, out)]
+        for variant, columns in runs:
+            case = scenario.with_variant(variant)
+            lines += [f"plot: {p}" for p in run_plots(case, columns, out / case.name)]
+    return lines
+
+
+def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
+    """Tube comparison of each variant's signals with the reference variant's."""
+    spec = scenario.compare
+    reference = dict((v.label, c) for v, c in runs)[spec.reference]
+    lines = [f"tube comparison with '{spec.reference}' (abs_tol {spec.abs_tol:g}, rel_tol "
+             f"{spec.rel_tol:g}, time_tol {spec.time_tol:g}):"]
+    for (variant, columns), row in zip(runs, rows):
+        if variant.label == spec.reference:
+            continue
+        for signal in spec.signals:
+            result = metrics.tube_compare(reference["time"], reference[signal], columns["time"],
+                                                   columns[signal], spec.abs_tol, spec.rel_tol, spec.time_tol)
+            row[f"{signal}_max_deviation"] = result["max_deviation"]
+            row[f"{signal}_in_tube"] = bool(result["passed"])
+            lines.append(f"  {variant.label}: {signal}: {'inside' if result['passed'] else 'OUTSIDE'} the "
+                         f"tube, max deviation {result['max_deviation']:.3g}")
+    return lines
