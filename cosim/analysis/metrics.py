@@ -43,7 +43,7 @@ import numpy as np
 __all__ = ["course_keeping", "turning_circle", "zigzag", "pullout", "tube_compare",
            "steering_instants", "wrap_angle", "to_jsonable"]
 
-_DEG = 180.0 / math.pi
+DEG_PER_RAD = 180.0 / math.pi
 KNOT = 1852.0 / 3600.0  # m/s
 NAN = float("nan")
 
@@ -248,7 +248,7 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
         tk = tk[(tk >= t[0] - tol) & (tk <= t[-1] + tol)]
     idx = np.clip(np.searchsorted(t, tk - tol, side="left"), 0, n - 1)
     dk = d[idx]
-    J = float(np.sum((dk * _DEG) ** 2))
+    J = float(np.sum((dk * DEG_PER_RAD) ** 2))
     prev = np.concatenate([[0.0 if initial_rudder is None else float(initial_rudder)], dk[:-1]])
     changes_k = np.abs(dk - prev) > float(change_tol)
     if initial_rudder is None and dk.size:
@@ -269,7 +269,7 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
         "rudder_changes": float(np.count_nonzero(changes_k)),
         "integral_delta_sq_rad2s": integ,
         "rudder_travel_rad": travel,
-        "rudder_rms_deg": math.sqrt(integ / (t[-1] - t[0])) * _DEG,
+        "rudder_rms_deg": math.sqrt(integ / (t[-1] - t[0])) * DEG_PER_RAD,
     }
 
     # --- step response
@@ -283,7 +283,7 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
     i_end = i_c + int(later[0]) + 1 if later.size else n  # exclusive
     tw, e = t[i_c:i_end], wrap_angle(psi[i_c:i_end] - sp[i_c:i_end])
     delta = float(wrap_angle(sp[i_c] - psi[i_c]))
-    out.update(change_time_s=t_c, change_deg=delta * _DEG)
+    out.update(change_time_s=t_c, change_deg=delta * DEG_PER_RAD)
     keys = ("overshoot_deg", "overshoot_pct", "peak_time_s", "rise_time_s", "rise_time_0_100_s",
             "rise_time_10_90_s", "settling_time_s")
     if abs(delta) < 1e-12 or tw.size < 2:
@@ -295,12 +295,12 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
         i_pk = int(np.argmax(past))
         if past[i_pk] > 0.0:
             tp, vp = _peak(tw, past, i_pk)
-            out["overshoot_deg"] = max(vp, 0.0) * _DEG
+            out["overshoot_deg"] = max(vp, 0.0) * DEG_PER_RAD
             out["peak_time_s"] = tp - t_c
         else:
             out["overshoot_deg"] = 0.0
             out["peak_time_s"] = NAN
-        out["overshoot_pct"] = out["overshoot_deg"] / (abs(delta) * _DEG) * 100.0
+        out["overshoot_pct"] = out["overshoot_deg"] / (abs(delta) * DEG_PER_RAD) * 100.0
         frac = 1.0 + e / delta  # 0 at the change, 1 on the new setpoint
         t100, _ = _first_crossing(tw, frac, 1.0)
         t10, _ = _first_crossing(tw, frac, 0.1)
@@ -332,10 +332,10 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
     else:
         t_from = t_c + settle if abs(delta) >= 1e-12 else float(t[0])
     ea = wrap_angle(psi - sp)
-    out["heading_rms_deg"] = (math.sqrt(_mean_from(t, ea ** 2, t_from)) * _DEG
+    out["heading_rms_deg"] = (math.sqrt(_mean_from(t, ea ** 2, t_from)) * DEG_PER_RAD
                               if math.isfinite(t_from) else NAN)
     out["steady_error_deg"] = _mean_from(
-        t, ea, t[-1] - float(steady_fraction) * (t[-1] - t[0])) * _DEG
+        t, ea, t[-1] - float(steady_fraction) * (t[-1] - t[0])) * DEG_PER_RAD
     return {k: _f(v) for k, v in out.items()}
 
 
@@ -446,7 +446,7 @@ def turning_circle(t, heading, north, east, length, execute_time=0.0, *,
     # steady turning circle
     out.update(steady_turning_diameter_m=NAN, steady_fit_from_deg=NAN, steady_fit_arc_deg=NAN,
                steady_fit_rms_m=NAN)
-    top = float(np.max(turn)) * _DEG if direction != 0.0 else 0.0
+    top = float(np.max(turn)) * DEG_PER_RAD if direction != 0.0 else 0.0
     for start in (540.0, 360.0):
         if top >= start + float(min_fit_arc_deg):
             m = turn >= math.radians(start)
@@ -525,7 +525,7 @@ def zigzag(t, heading, rudder, angle_deg, *, heading_angle_deg=None, rudder_tol=
     end2 = j3 if j3 >= 0 else z.size
     k = j2 + int(np.argmax(z[j2:end2]))
     tp, vp = _peak(tt, z, k)
-    out["first_overshoot_deg"] = (vp - pa) * _DEG
+    out["first_overshoot_deg"] = (vp - pa) * DEG_PER_RAD
     out["first_overshoot_time_s"] = tp
     out["time_to_check_yaw_s"] = tp - t2
     if j3 >= 0:
@@ -533,7 +533,7 @@ def zigzag(t, heading, rudder, angle_deg, *, heading_angle_deg=None, rudder_tol=
         k = j3 + int(np.argmax(-z[j3:end3]))
         tp, vp = _peak(tt, -z, k)
         if j4 >= 0 or k < z.size - 1:  # a peak, not the end of a run cut short
-            out["second_overshoot_deg"] = (vp - pa) * _DEG
+            out["second_overshoot_deg"] = (vp - pa) * DEG_PER_RAD
             out["second_overshoot_time_s"] = tp
     if j4 >= 0:
         out["period_s"] = t4 - t2
@@ -572,11 +572,11 @@ def pullout(t, heading, yaw_rate, release_time, *, residual_tol=math.radians(0.0
                             "final_yaw_rate_deg_s", "heading_change_after_release_deg")}
     if tt.size < 4:
         return out
-    out["yaw_rate_at_release_deg_s"] = _interp_at(t, r, tr) * _DEG
-    out["heading_change_after_release_deg"] = (psi[-1] - _interp_at(t, psi, tr)) * _DEG
+    out["yaw_rate_at_release_deg_s"] = _interp_at(t, r, tr) * DEG_PER_RAD
+    out["heading_change_after_release_deg"] = (psi[-1] - _interp_at(t, psi, tr)) * DEG_PER_RAD
     mt = tt >= tt[-1] - float(tail_fraction) * (tt[-1] - tt[0])
     final = _time_mean(tt[mt], rr[mt])
-    out["final_yaw_rate_deg_s"] = final * _DEG
+    out["final_yaw_rate_deg_s"] = final * DEG_PER_RAD
     x = tt - tr
     scale = max(float(np.max(np.abs(rr))), 1e-12)
 
@@ -598,10 +598,10 @@ def pullout(t, heading, yaw_rate, release_time, *, residual_tol=math.radians(0.0
         r_res, a, T = p[0] * scale, p[1] * scale, p[2]
     except (RuntimeError, ValueError):
         return out
-    out["residual_yaw_rate_deg_s"] = r_res * _DEG
+    out["residual_yaw_rate_deg_s"] = r_res * DEG_PER_RAD
     out["residual_sign"] = 0.0 if abs(r_res) < residual_tol else math.copysign(1.0, r_res)
     out["time_constant_s"] = float(T)
-    out["fit_rms_deg_s"] = float(np.sqrt(np.mean((model(x, r_res, a, T) - rr) ** 2))) * _DEG
+    out["fit_rms_deg_s"] = float(np.sqrt(np.mean((model(x, r_res, a, T) - rr) ** 2))) * DEG_PER_RAD
     return {k: _f(v) for k, v in out.items()}
 
 

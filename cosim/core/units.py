@@ -20,11 +20,11 @@ def _u(name, factor=1.0, offset=0.0, **exponents):
     return UnitDefinition(name, tuple(int(exponents.get(b, 0)) for b in BASE_UNITS), factor, offset)
 
 
-_DEG = math.pi / 180.0
+RAD_PER_DEG = math.pi / 180.0
 KNOWN = {u.name: u for u in [
-    _u("1"), _u("-"), _u("rad", rad=1), _u("deg", _DEG, rad=1),
-    _u("rad/s", rad=1, s=-1), _u("deg/s", _DEG, rad=1, s=-1),
-    _u("rad/s2", rad=1, s=-2), _u("deg/s2", _DEG, rad=1, s=-2),
+    _u("1"), _u("-"), _u("rad", rad=1), _u("deg", RAD_PER_DEG, rad=1),
+    _u("rad/s", rad=1, s=-1), _u("deg/s", RAD_PER_DEG, rad=1, s=-1),
+    _u("rad/s2", rad=1, s=-2), _u("deg/s2", RAD_PER_DEG, rad=1, s=-2),
     _u("m", m=1), _u("km", 1000.0, m=1), _u("nmi", 1852.0, m=1),
     _u("m/s", m=1, s=-1), _u("kn", 1852.0 / 3600.0, m=1, s=-1), _u("knot", 1852.0 / 3600.0, m=1, s=-1),
     _u("km/h", 1000.0 / 3600.0, m=1, s=-1),

@@ -35,7 +35,7 @@ from typing import Callable, Optional
 FMI_VERSION, FMI_TYPE, PLATFORM = "2.0", "cs", "linux64"
 START, STOP, STEP, REL_TOL = 0.0, 100.0, 0.1, 1e-4
 REF_EVERY = 2  # reference rows every 2 steps (0.2 s): 501 rows, under the 1000 a cross-check report flags
-DEG = math.pi / 180.0
+RAD_PER_DEG = math.pi / 180.0
 
 
 def _ramps(points):
@@ -61,13 +61,13 @@ class Case:
 def _heading_turn(t):  # a 50 deg course change in 80 s, smooth at both ends (rad)
     import numpy as np
     s = np.clip(np.asarray(t, dtype=float) / 80.0, 0.0, 1.0)
-    return 50.0 * DEG * (1.0 - np.cos(math.pi * s)) / 2.0
+    return 50.0 * RAD_PER_DEG * (1.0 - np.cos(math.pi * s)) / 2.0
 
 
 def _heading_turn_rate(t):
     import numpy as np
     t = np.asarray(t, dtype=float)
-    rate = 50.0 * DEG * math.pi / 160.0 * np.sin(math.pi * np.clip(t / 80.0, 0.0, 1.0))
+    rate = 50.0 * RAD_PER_DEG * math.pi / 160.0 * np.sin(math.pi * np.clip(t / 80.0, 0.0, 1.0))
     return np.where((t > 0.0) & (t < 80.0), rate, 0.0)
 
 
@@ -76,9 +76,9 @@ CASES = {
         "ShipPlant",
         inputs={
             # open-loop +-10 deg rudder reversals (rate 5 deg/s), starting at 5 s
-            "rudder_order": _ramps([(0, 0.0), (5, 0.0), (7, 10 * DEG), (35, 10 * DEG), (39, -10 * DEG),
-                                    (65, -10 * DEG), (69, 10 * DEG), (100, 10 * DEG)]),
-            "disturbance_rudder": _ramps([(0, -0.95 * DEG), (100, -0.95 * DEG)]),  # mean wind (chapter 5)
+            "rudder_order": _ramps([(0, 0.0), (5, 0.0), (7, 10 * RAD_PER_DEG), (35, 10 * RAD_PER_DEG), (39, -10 * RAD_PER_DEG),
+                                    (65, -10 * RAD_PER_DEG), (69, 10 * RAD_PER_DEG), (100, 10 * RAD_PER_DEG)]),
+            "disturbance_rudder": _ramps([(0, -0.95 * RAD_PER_DEG), (100, -0.95 * RAD_PER_DEG)]),  # mean wind (chapter 5)
             "heading_disturbance": _ramps([(0, 0.0), (100, 0.0)]),
             "current_velocity_north": _ramps([(0, 0.0), (20, 0.0), (30, 0.5), (100, 0.5)]),
             "current_velocity_east": _ramps([(0, 0.0), (100, 0.0)]),
@@ -100,7 +100,7 @@ CASES = {
                      "(tabulated every second)"),
     "NfadAutopilot": Case(
         "NfadAutopilot",
-        inputs={"heading_setpoint": _ramps([(0, 50 * DEG), (100, 50 * DEG)]),
+        inputs={"heading_setpoint": _ramps([(0, 50 * RAD_PER_DEG), (100, 50 * RAD_PER_DEG)]),
                 "heading_measured": lambda t: _heading_turn(t),
                 "yaw_rate": lambda t: _heading_turn_rate(t)},
         outputs=["rudder_order", "heading_error", "pid_output", "kp_effective", "ki_effective", "kd_effective",
