@@ -58,6 +58,7 @@ def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, flo
     """The same loop, Jacobi, with the pure models and no FMI; with ``log`` it writes
     the same CSV columns every step as the scenario does (logging is not FMI cost)."""
     import csv
+
     from components.models.autopilot import NfadAutopilot
     from components.models.disturbances import Disturbances
     from components.models.ship import ShipPlant

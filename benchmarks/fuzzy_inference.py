@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from components.models.fuzzy_gains import (FuzzyGainScheduler, build_control_system,  # noqa: E402
-                                           control_system_evaluate)
+from components.models.fuzzy_gains import FuzzyGainScheduler, build_control_system, control_system_evaluate
 
 
 def main(argv=None) -> int:

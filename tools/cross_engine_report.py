@@ -28,9 +28,10 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from cosim.interop import osp, ssp
-from cosim.core import scenario as scenario_mod, simulation, system  # noqa: E402
 from cosim.analysis.results import read_csv  # noqa: E402
+from cosim.core import scenario as scenario_mod  # noqa: E402
+from cosim.core import simulation, system  # noqa: E402
+from cosim.interop import osp, ssp  # noqa: E402
 
 
 def logged(scenario) -> list[tuple[str, str, str]]:
@@ -82,9 +83,9 @@ def _libcosim_samples(execution, scenario, fmus) -> dict:
     read every sample (t0 included) through libcosimc directly: libcosimpy's
     time_series_real_samples trims as many samples as there are step numbers equal to 0,
     which drops the t0 sample (step 0) from the count."""
+    from libcosimpy._internal import libcosimc
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy._internal import libcosimc
 
     n = scenario.ticks + 1
     observer = CosimObserver.create_time_series(buffer_size=n)  # the default buffer keeps 10000 samples

@@ -6,7 +6,7 @@ import html
 import importlib
 from pathlib import Path
 
-from components.fmi import fault  # noqa: E402
+from components.fmi import fault
 from components.fmi.variables import normalise
 
 # per FMU: the model class and the modules whose docstrings hold its equations

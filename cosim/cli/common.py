@@ -44,8 +44,8 @@ def run_export(args, write, default_out: str, hint=None) -> int:
     """The body of every export command: the scenario named by ``args.scenario`` (or its
     variant ``args.variant``), the FMU folder, ``write(scenario, fmus, out) ->
     (written, skipped)``, and the report. Bad input raises (``main`` makes it exit 2)."""
-    from ..errors import ScenarioError
     from ..core.scenario import load
+    from ..errors import ScenarioError
     scenario = load(scenario_path(args.scenario, args.scenarios))
     if getattr(args, "variant", None) is not None:
         labels = [v.label for v in scenario.variants]

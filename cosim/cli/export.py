@@ -76,8 +76,8 @@ def cmd_export_container(args) -> int:
 
 
 def cmd_export_cross_check(args) -> int:
-    from ..interop import cross_check
     from ..errors import ScenarioError
+    from ..interop import cross_check
     fmus = args.fmus or Path.cwd() / "fmus"
     try:
         folders = cross_check.export(fmus, args.out, models=args.model, tool=args.tool,

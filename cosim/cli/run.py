@@ -52,8 +52,8 @@ def add_parsers(sub, root: Path) -> None:
 def _load(args, cleanup: contextlib.ExitStack):
     """The scenario that ``nfad run`` was given: a TOML file, an SSP or an OSP configuration,
     with the command line's overrides applied (and validated again, naming the key)."""
-    from ..interop import osp, ssp
     from ..core.scenario import from_dict, load
+    from ..interop import osp, ssp
     path = scenario_path(args.scenario, args.scenarios)
     step, stop_time = args.step, args.stop_time
     if path.suffix.lower() in (".ssp", ".ssd") or (
@@ -79,8 +79,8 @@ def _load(args, cleanup: contextlib.ExitStack):
 
 
 def _with_steering_step(scenario, step: float):
-    from ..errors import ScenarioError
     from ..core.scenario import from_dict
+    from ..errors import ScenarioError
     if scenario.steering is None:
         raise ScenarioError(f"{scenario.name}: --steering-step needs a [steering] section in the scenario")
     data = scenario.model_dump(mode="python", by_alias=True, exclude={"source"})
@@ -133,8 +133,8 @@ def _run_study(sim, args) -> int:
 
 
 def cmd_list(args) -> int:
-    from ..errors import ScenarioError
     from ..core.scenario import load
+    from ..errors import ScenarioError
     for path in sorted(args.scenarios.glob("*.toml")):
         try:
             print(f"{path.stem:24s} {load(path).description}")
@@ -172,8 +172,8 @@ def _read_columns(path):
 
 
 def cmd_compare(args) -> int:
-    from ..errors import ScenarioError
     from ..analysis.metrics import tube_compare
+    from ..errors import ScenarioError
     ref, other = _read_columns(args.reference), _read_columns(args.result)
     signals = args.signal or [k for k in ref if k != "time" and k in other]
     if not signals:

@@ -16,9 +16,18 @@ from typing import Callable
 
 import fmpy
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
-                       fmi2ValueReference)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2Boolean,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Integer,
+    fmi2Real,
+    fmi2True,
+    fmi2ValueReference,
+)
 
 from ..errors import FmuCallError
 from .model_description import FmuInterface
@@ -81,7 +90,7 @@ class Instance:
         _LAST_MESSAGE.pop(name, None)  # an earlier instance of that name (another run) said it
         try:
             self.slave.instantiate(callbacks=_callbacks(), loggingOn=logging_on)
-        except Exception as error:
+        except Exception as error:  # noqa: BLE001 - whatever instantiation raises becomes an FmuCallError
             self.state = "closed"
             detail = _LAST_MESSAGE.pop(name, "")
             try:

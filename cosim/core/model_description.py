@@ -88,7 +88,7 @@ def read(path) -> FmuInterface:
                        f"{', '.join(unsafe[:5])}")
     try:
         md = fmpy.read_model_description(str(path), validate=True)
-    except Exception as error:  # fmpy raises many kinds for broken archives / XML
+    except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for broken archives / XML
         raise FmuError(f"{path}: not a readable FMU: {error}") from None
     if not md.fmiVersion.startswith("2."):
         raise FmuError(f"{path}: FMI {md.fmiVersion}; this master runs FMI 2.0 co-simulation FMUs")

@@ -19,8 +19,10 @@ import time as wallclock
 from pathlib import Path
 from typing import Callable, Optional, Union
 
-from . import algorithms, recorder, scenario as scenario_mod, system as system_mod
 from ..errors import SimulationError
+from . import algorithms, recorder
+from . import scenario as scenario_mod
+from . import system as system_mod
 from .instance import Instance
 from .scenario import Scenario
 from .system import Endpoint, Setting
@@ -183,7 +185,7 @@ class Simulation:
             self._logged = self.coupling.reader(self.system.logged)  # logged endpoints are all observed
             self._conversions = [(i, c) for i, (_, c) in enumerate(self.system.columns) if not c.identity]
             self._record(final=False)
-        except BaseException as error:
+        except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
             raise self._as_simulation_error(error) from None
 
@@ -198,7 +200,7 @@ class Simulation:
             self._scheme(self.coupling, self.system, self.tick, self.time_of)
             self.tick += 1
             self._record(final=self.finished)
-        except BaseException as error:
+        except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
             raise self._as_simulation_error(error) from None
 

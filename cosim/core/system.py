@@ -185,7 +185,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
     steering = None
     if scenario.steering is not None and scenario.steering.parameter is not None:
         if scenario.steering.component is None:
-            problems.append(f"steering.parameter needs steering.component")
+            problems.append("steering.parameter needs steering.component")
         else:
             steering = setting(scenario.steering.component, scenario.steering.parameter,
                                scenario.steering.step, "steering.parameter", ("parameter",))

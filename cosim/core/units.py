@@ -14,8 +14,6 @@ from ..errors import UnitError
 from .model_description import BASE_UNITS, UnitDefinition
 
 
-
-
 def _u(name, factor=1.0, offset=0.0, **exponents):
     return UnitDefinition(name, tuple(int(exponents.get(b, 0)) for b in BASE_UNITS), factor, offset)
 

@@ -52,8 +52,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional, Sequence, Union
 
-from ..errors import ContainerError
 from ..core.scenario import Scenario
+from ..errors import ContainerError
 
 CONTAINER_JSON = "resources/container.json"
 _RUNTIME_TYPES = {"Real": "Float64", "Integer": "Int32"}  # FMI 2 names -> the runtime's names
@@ -303,8 +303,7 @@ def _build(scenario, sys, exposed, skipped, out: Path, work: Path, parallel_do_s
     import fmpy
     from fmpy.container_fmu.cli import create_container_fmu
     from fmpy.container_fmu.config import Component, Configuration, Connection
-    from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription, ModelVariable,
-                                        Unknown)
+    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
     descriptions, components = {}, {}
     placed = _placed(sys, work)
     for name in sys.order:

@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional
 
-
 FMI_VERSION, FMI_TYPE, PLATFORM = "2.0", "cs", "linux64"
 START, STOP, STEP, REL_TOL = 0.0, 100.0, 0.1, 1e-4
 REF_EVERY = 2  # reference rows every 2 steps (0.2 s): 501 rows, under the 1000 a cross-check report flags

@@ -222,8 +222,9 @@ def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
     OspSystemStructure.xml and the list of what could not be exported. Raises
     ScenarioError (naming the component and variable) for values OSP-IS cannot hold."""
     from ..core import system as system_mod
+
     # shared with SSP: one spelling of typed values (xs:double, xs:boolean), the t0 values
-    from .ssp import value_text, initial_values, t0_settings
+    from .ssp import initial_values, t0_settings, value_text
     sys = system_mod.build(scenario, fmus_folder)
     skipped = not_exported(scenario, sys)
     for s in t0_settings(sys):
@@ -443,7 +444,8 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     libcosim's: a slower simulator's outputs are passed on at its communication points
     (output_visibility 'communication_point'; libcosim's fixed_step_algorithm transfers a
     connection when the step counter is a multiple of both ends' decimation factors)."""
-    from ..core import model_description, system as system_mod
+    from ..core import model_description
+    from ..core import system as system_mod
     from ..core.scenario import from_dict
     path = Path(path)
     structure = path / STRUCTURE_FILE if path.is_dir() else path

@@ -42,12 +42,22 @@ status "failed" and its error; the others go on. Ctrl-C stops the running cases 
 next step (status "interrupted"), closes the cluster and writes the table of what
 finished.
 """
+from ..errors import SweepError
 from .plan import Sweep, from_dict, load
 from .runner import ISOLATIONS, RESOURCE, STOP_FILE, TABLE_FORMATS, Cluster, SweepResult, default_workers, run
-from .spec import (DEFAULT_FINALS, DEFAULT_PLOT_METRICS, MAX_CASES, SPECIAL_AXES, Axis, Case, PlotSpec,
-                   SweepFile, monte_carlo_seeds, parse_axis)
+from .spec import (
+                   DEFAULT_FINALS,
+                   DEFAULT_PLOT_METRICS,
+                   MAX_CASES,
+                   SPECIAL_AXES,
+                   Axis,
+                   Case,
+                   PlotSpec,
+                   SweepFile,
+                   monte_carlo_seeds,
+                   parse_axis,
+)
 from .table import read_table, table_columns, write_table
-from ..errors import SweepError
 
 __all__ = ["DEFAULT_FINALS", "DEFAULT_PLOT_METRICS", "ISOLATIONS", "MAX_CASES", "RESOURCE", "SPECIAL_AXES",
            "STOP_FILE", "TABLE_FORMATS", "Axis", "Case", "Cluster", "PlotSpec", "Sweep", "SweepError",

@@ -12,9 +12,9 @@ from typing import Optional
 from pydantic import ValidationError
 
 from ..core import scenario as scenario_mod
+from ..core.scenario import Scenario, ScenarioError, explain
 from ..errors import SweepError
 from .spec import MAX_CASES, SPECIAL_AXES, Case, SweepFile, axis_key, bad_key, parse_axis
-from ..core.scenario import Scenario, ScenarioError, explain
 
 
 @dataclass

@@ -10,7 +10,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-
 from ..errors import SweepError
 from .plan import Sweep
 from .spec import DEFAULT_FINALS
@@ -64,8 +63,8 @@ class Cluster:
         import signal
         import threading
 
-        from distributed import Client, LocalCluster
         import dask
+        from distributed import Client, LocalCluster
         started = time.perf_counter()
         self.cluster = None
         self.scheduler = scheduler

@@ -9,8 +9,8 @@ from typing import Any, Optional
 from pydantic import Field, field_validator
 
 from ..core import scenario as scenario_mod
+from ..core.scenario import Strict, Value
 from ..errors import SweepError
-from ..core.scenario import Value, Strict
 
 SPECIAL_AXES = ("steering_step", "variant")
 MAX_CASES = 100_000

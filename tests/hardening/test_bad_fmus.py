@@ -21,10 +21,8 @@ from cosim.core import system as system_mod
 from cosim.core.instance import FmuCallError, Instance
 from cosim.core.model_description import FmuError
 from cosim.core.scenario import ScenarioError, from_dict
-
-from tests.master.conftest import ship_alone_dict, write_toml
-
-from .conftest import nfad, nfad_inline
+from tests.support.cli import nfad, nfad_inline
+from tests.support.scenarios import ship_alone_dict, write_toml
 
 
 # ---------------------------------------------------------------------------- makers

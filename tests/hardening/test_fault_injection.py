@@ -11,8 +11,8 @@ import signal
 import pytest
 
 from cosim.core.instance import FmuCallError
-
-from .conftest import REPO, nfad
+from tests.support import REPO
+from tests.support.cli import nfad
 
 STATUS_OF_KIND = {"error": "Error", "discard": "Discard", "fatal": "Fatal"}
 

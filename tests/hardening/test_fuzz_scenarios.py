@@ -26,10 +26,8 @@ from hypothesis import strategies as st
 from cosim.core import scenario as scenario_mod
 from cosim.core import system as system_mod
 from cosim.core.scenario import ScenarioError
-
-from tests.master.conftest import loop_dict, ship_alone_dict, to_toml, write_toml
-
-from .conftest import nfad, nfad_inline
+from tests.support.cli import nfad, nfad_inline
+from tests.support.scenarios import loop_dict, ship_alone_dict, to_toml, write_toml
 
 # CI runs a fixed set of examples (derandomize: the same every run, no flaky CI); set
 # NFAD_FUZZ_RANDOM=1 to explore new ones (what found the bugs listed in the notes)

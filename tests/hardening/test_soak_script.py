@@ -4,7 +4,7 @@ growth above the limit."""
 import subprocess
 import sys
 
-from .conftest import REPO
+from tests.support import REPO
 
 
 def run(fmus_dir, *args):

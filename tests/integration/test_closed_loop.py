@@ -2,13 +2,13 @@
 chapter-5 course change (50 deg), steering every 6 s and every 8 s."""
 import math
 import sys
-from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+from tests.support import REPO
+
 sys.path.insert(0, str(REPO / "examples"))
-import closed_loop  # noqa: E402
+import closed_loop
 
 
 @pytest.fixture(scope="module")

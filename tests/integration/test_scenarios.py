@@ -2,16 +2,16 @@
 end through the CLI and give the figures the README reports (within stated bands)."""
 import json
 import math
-from pathlib import Path
 
 import pytest
 
 from cosim import cli
 from cosim.analysis.results import read_csv
-from cosim.core import scenario as scenario_mod, system as system_mod
+from cosim.core import scenario as scenario_mod
+from cosim.core import system as system_mod
 from cosim.core.simulation import Simulation
+from tests.support import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
 
 
