@@ -161,3 +161,13 @@ def test_a_tree_that_breaks_every_rule_is_caught(tmp_path):
     assert any("layer 'plots' is not in ALLOWED" in v for v in found["layers"])
     assert any({"cosim.core.scenario", "cosim.interop.ssp"} <= set(v.split(" -> ")) for v in found["cycles"])
     assert any("scenario._hidden" in v for v in found["private"])
+
+
+def test_no_test_module_imports_another_test_module():
+    """Shared helpers live in tests/support (plain modules) and tests/conftest.py (fixtures)."""
+    wrong = []
+    for path in sorted((REPO / "tests").rglob("test_*.py")):
+        for module, _, line in imports(path, REPO):
+            if module.rpartition(".")[2].startswith("test_") or ".conftest" in module or module == "conftest":
+                wrong.append(f"{path.relative_to(REPO)}:{line}: {module}")
+    assert not wrong, "\n".join(wrong)

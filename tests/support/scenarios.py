@@ -94,3 +94,21 @@ def read_rows(path: Path) -> tuple[list[str], list[list[str]]]:
 def read_columns(path: Path) -> dict:
     header, body = read_rows(path)
     return {name: [float(r[i]) for r in body] for i, name in enumerate(header)}
+
+
+def pid_ship(c_fmus, **top):
+    """Our ship steered by the third-party C PID (degrees): unit conversions on both connections."""
+    return {
+        "name": "pid_ship", "stop_time": 20.0, "step": 0.1, "order": ["ship", "pid"],
+        "components": {
+            "ship": {"fmu": "{fmus}/ShipPlant.fmu", "parameters": {"initial_heading": {"value": 30, "unit": "deg"}}},
+            "pid": {"fmu": str(c_fmus["PlainPidAutopilot"]),
+                    "parameters": {"kp": 1.0, "ki": 0.0, "kd": 0.0, "sample_period": 0.0, "limit_deg": 1000.0}},
+        },
+        "connections": [{"from": "ship.heading", "to": "pid.course_meas_deg"},
+                        {"from": "pid.rudder_cmd_deg", "to": "ship.rudder_order"}],
+        "events": [{"time": 0.0, "set": {"pid.course_ref_deg": 40.0}}],
+        "logging": {"variables": ["ship.heading", "pid.course_meas_deg", "pid.rudder_cmd_deg",
+                                  "ship.rudder_order", "pid.n_orders"]},
+        **top,
+    }

@@ -9,9 +9,7 @@ import pytest
 
 from cosim.core import simulation, system
 from cosim.core.scenario import ScenarioError
-from tests.support.scenarios import build_scenario, loop_dict, read_columns, run, ship_alone_dict
-
-from .test_units import pid_ship
+from tests.support.scenarios import build_scenario, loop_dict, pid_ship, read_columns, run, ship_alone_dict
 
 
 def cols(data, fmus_dir, out):

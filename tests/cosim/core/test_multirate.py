@@ -13,9 +13,7 @@ import numpy as np
 import pytest
 
 from cosim.core import simulation
-from tests.support.scenarios import build_scenario, loop_dict, read_columns, read_rows, run
-
-from .test_units import pid_ship
+from tests.support.scenarios import build_scenario, loop_dict, pid_ship, read_columns, read_rows, run
 
 REF = 40.0
 

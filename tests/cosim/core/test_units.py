@@ -8,7 +8,7 @@ import pytest
 
 from cosim.core import simulation, system, units
 from cosim.core.model_description import UnitDefinition
-from tests.support.scenarios import build_scenario, loop_dict, read_columns, run
+from tests.support.scenarios import build_scenario, loop_dict, pid_ship, read_columns, run
 
 DEG = math.pi / 180.0
 
@@ -109,23 +109,6 @@ def test_an_undeclared_unit_needs_assume_unit_on_the_connection(fmus_dir, c_fmus
     assert link.convert.factor == pytest.approx(180.0 / math.pi, rel=1e-15)
     data["connections"][0]["assume_unit"] = "rad"
     assert system.build(build_scenario(data), fmus_dir).links[0].convert.identity
-
-
-def pid_ship(c_fmus, **top):
-    return {
-        "name": "pid_ship", "stop_time": 20.0, "step": 0.1, "order": ["ship", "pid"],
-        "components": {
-            "ship": {"fmu": "{fmus}/ShipPlant.fmu", "parameters": {"initial_heading": {"value": 30, "unit": "deg"}}},
-            "pid": {"fmu": str(c_fmus["PlainPidAutopilot"]),
-                    "parameters": {"kp": 1.0, "ki": 0.0, "kd": 0.0, "sample_period": 0.0, "limit_deg": 1000.0}},
-        },
-        "connections": [{"from": "ship.heading", "to": "pid.course_meas_deg"},
-                        {"from": "pid.rudder_cmd_deg", "to": "ship.rudder_order"}],
-        "events": [{"time": 0.0, "set": {"pid.course_ref_deg": 40.0}}],
-        "logging": {"variables": ["ship.heading", "pid.course_meas_deg", "pid.rudder_cmd_deg",
-                                  "ship.rudder_order", "pid.n_orders"]},
-        **top,
-    }
 
 
 def test_rad_to_deg_on_a_connection_into_the_c_pid(fmus_dir, c_fmus, tmp_path):
