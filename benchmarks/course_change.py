@@ -42,7 +42,7 @@ def run_master(stop: float, fmus: Path, log: bool = True) -> tuple[float, float]
         start = time.perf_counter()
         sim.run()
         wall = time.perf_counter() - start
-        from cosim.analysis.results import read_csv
+        from cosim.core.recorder import read_csv
         heading = read_csv(sim.result_csv)["ship.heading"][-1]
     return wall, heading
 

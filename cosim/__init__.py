@@ -9,14 +9,16 @@ party's are treated exactly the same way. One folder per concept; imports point 
               (conversions), ``scenario`` (the file, validated), ``metric_kinds`` (the keys
               of ``[metrics]``), ``system`` (the scenario checked against the FMUs),
               ``instance`` (one FMU, FMI's state rules), ``algorithms`` (how time
-              advances), ``recorder`` (the CSV), ``simulation`` (the Python API; it holds the
+              advances), ``recorder`` (the CSV, written and read back), ``simulation`` (the Python API; it holds the
               coupling). Imports only ``errors``.
-``analysis``  a result CSV -> ``results`` (read back), ``metrics`` (paper and ITTC
-              measures), ``evaluate`` (the scenario's metrics, ``metrics.json``),
+``analysis``  a result CSV (read by ``core.recorder.read_csv``) -> ``metrics`` (paper and
+              ITTC measures), ``evaluate`` (the scenario's metrics, ``metrics.json``),
               ``plots``, ``tables``. No FMI.
 ``interop``   other formats and tools: ``ssp`` (SSP 1.0), ``osp`` (OSP-IS), ``container``
               (one container FMU, and running it in fmpy or ecos), ``cross_check`` (the FMI
-              cross-check layout). Never imports ``analysis``.
+              cross-check layout), ``engines`` (our scenarios run in ecos, libcosim and as a
+              container, and their deviations from this master); ``_xml``, ``_common``
+              are the readers' shared helpers. Never imports ``analysis``.
 ``study``     a scenario's ``[[variants]]``: one run each, one table.
 ``sweep``     a sweep file's cases on Dask: ``spec`` (the file), ``plan`` (loaded and
               checked), ``runner`` (the cluster), ``table``, ``case`` / ``worker`` (one case,

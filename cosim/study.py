@@ -8,8 +8,8 @@ from pathlib import Path
 from .analysis import metrics
 from .analysis.evaluate import evaluate_run, headline
 from .analysis.plots import overlay_plots, run_plots
-from .analysis.results import read_csv
 from .analysis.tables import markdown_table
+from .core.recorder import read_csv
 from .core.scenario import Scenario
 from .core.simulation import Simulation
 

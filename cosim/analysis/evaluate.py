@@ -18,9 +18,9 @@ import math
 from pathlib import Path
 
 from ..core.metric_kinds import HEADLINE
+from ..core.recorder import read_csv
 from . import metrics
 from .plots import run_plots
-from .results import read_csv
 
 
 def _course_keeping(scenario, t, col, spec):

@@ -68,10 +68,6 @@ def to_jsonable(d):
     return out
 
 
-def _f(x):
-    return float(x)
-
-
 def _as_time(t):
     t = np.asarray(t, dtype=float).ravel()
     if t.size < 2:
@@ -336,7 +332,7 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
                               if math.isfinite(t_from) else NAN)
     out["steady_error_deg"] = _mean_from(
         t, ea, t[-1] - float(steady_fraction) * (t[-1] - t[0])) * DEG_PER_RAD
-    return {k: _f(v) for k, v in out.items()}
+    return {k: float(v) for k, v in out.items()}
 
 
 # ------------------------------------------------------------------- turning circle
@@ -458,7 +454,7 @@ def turning_circle(t, heading, north, east, length, execute_time=0.0, *,
     for k in ("advance", "transfer", "tactical_diameter", "steady_turning_diameter",
               "max_advance", "max_transfer"):
         out[f"{k}_L"] = out[f"{k}_m"] / L
-    return {k: _f(v) for k, v in out.items()}
+    return {k: float(v) for k, v in out.items()}
 
 
 # --------------------------------------------------------------------------- zig-zag
@@ -537,7 +533,7 @@ def zigzag(t, heading, rudder, angle_deg, *, heading_angle_deg=None, rudder_tol=
             out["second_overshoot_time_s"] = tp
     if j4 >= 0:
         out["period_s"] = t4 - t2
-    return {k: _f(v) for k, v in out.items()}
+    return {k: float(v) for k, v in out.items()}
 
 
 # -------------------------------------------------------------------------- pull-out
@@ -602,7 +598,7 @@ def pullout(t, heading, yaw_rate, release_time, *, residual_tol=math.radians(0.0
     out["residual_sign"] = 0.0 if abs(r_res) < residual_tol else math.copysign(1.0, r_res)
     out["time_constant_s"] = float(T)
     out["fit_rms_deg_s"] = float(np.sqrt(np.mean((model(x, r_res, a, T) - rr) ** 2))) * DEG_PER_RAD
-    return {k: _f(v) for k, v in out.items()}
+    return {k: float(v) for k, v in out.items()}
 
 
 # ---------------------------------------------------------------------- tube compare

@@ -10,6 +10,8 @@ import sys
 import time as wallclock
 from pathlib import Path
 
+import numpy as np
+
 
 class CsvRecorder:
     """Rows are flushed to disk every ``flush_every`` rows or ``flush_seconds`` of wall
@@ -65,3 +67,12 @@ def tool_versions() -> dict:
 
 def write_metadata(path: Path, metadata: dict) -> None:
     Path(path).write_text(json.dumps(metadata, indent=2, sort_keys=False, default=str) + "\n")
+
+
+def read_csv(path: Path) -> dict:
+    """Every column of a result CSV as a float array; no rows gives empty arrays."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    data = np.array([[float(x) for x in row] for row in body]) if body else np.zeros((0, len(header)))
+    return {name: data[:, i] for i, name in enumerate(header)}

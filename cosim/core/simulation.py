@@ -293,7 +293,6 @@ class Simulation:
 
     def _fail(self, error: BaseException) -> None:
         status = "interrupted" if isinstance(error, KeyboardInterrupt) else "failed"
-        self.metadata_error = error
         if self._recorder is not None:
             self._recorder.close()
         for instance in self.instances.values():

@@ -8,9 +8,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional
 
+from ..errors import FmuError, ScenarioError
 from . import model_description, units
-from .model_description import FmuError, FmuInterface, Variable
-from .scenario import Quantity, Scenario, ScenarioError, fmu_path
+from .model_description import FmuInterface, Variable
+from .scenario import Quantity, Scenario, fmu_path
 
 _TYPE_OF = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 

@@ -41,6 +41,8 @@ from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
 from ..errors import ScenarioError
+from ._common import link_conversions, same_conversion
+from ._xml import child, children, local, number
 
 SYSTEM_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 MODEL_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.1"
@@ -69,8 +71,7 @@ _TORQUE_UNITS = re.compile(r"^(k|M)?N\.?m$")
 _AXES = {"north": "x", "east": "y", "down": "z", "x": "x", "y": "y", "z": "z"}
 _MAX_TYPED = 3  # OSP-IS: a typed group holds at most three variables
 
-for _prefix, _uri in (("", SYSTEM_NS),):
-    ET.register_namespace(_prefix, _uri)
+ET.register_namespace("", SYSTEM_NS)
 
 
 def _s(tag: str) -> str:
@@ -344,24 +345,8 @@ def _log_config(scenario) -> str:
 
 # ----------------------------------------------------------------------------- import
 
-def _local(tag: str) -> str:
-    return tag.rpartition("}")[2]
 
 
-def _children(element, name: str) -> list:
-    return [c for c in element if _local(c.tag) == name]
-
-
-def _child(element, name: str):
-    found = _children(element, name)
-    return found[0] if found else None
-
-
-def _number(text, where: str) -> float:
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        raise ScenarioError(f"{where}: expected a number, got {text!r}") from None
 
 
 def _source_path(source: str, base: Path, where: str) -> Path:
@@ -384,15 +369,15 @@ def _read_groups(path: Path) -> dict:
 
     def visit(element):
         name = element.get("name")
-        variables = [v.get("ref") for v in _children(element, "Variable")]
-        nested = [c for c in element if isinstance(c.tag, str) and _local(c.tag) != "Variable"]
+        variables = [v.get("ref") for v in children(element, "Variable")]
+        nested = [c for c in element if isinstance(c.tag, str) and local(c.tag) != "Variable"]
         if not name or None in variables or any(not c.get("name") for c in nested):
-            raise ScenarioError(f"{path}: VariableGroups/{_local(element.tag)} {name!r}: a group or variable without "
+            raise ScenarioError(f"{path}: VariableGroups/{local(element.tag)} {name!r}: a group or variable without "
                          f"{'a name' if not name or any(not c.get('name') for c in nested) else 'a ref'}")
         found.setdefault(name, (variables, [c.get("name") for c in nested]))
         for c in nested:
             visit(c)
-    container = _child(root, "VariableGroups")
+    container = child(root, "VariableGroups")
     for element in (container if container is not None else []):
         visit(element)
     return found
@@ -460,30 +445,30 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
         raise ScenarioError(f"{where}: the root is {root.tag!r}, not OspSystemStructure in namespace {SYSTEM_NS}")
     if root.get("version") != "0.1":
         legacy = " (VariableConnections/ScalarConnection: the pre-OSP-IS MSMI draft, which libcosim no longer " \
-                 "reads either)" if _child(root, "VariableConnections") is not None else ""
+                 "reads either)" if child(root, "VariableConnections") is not None else ""
         raise ScenarioError(f"{where}: OspSystemStructure version {root.get('version')!r}{legacy}; OSP-IS 0.1 is read")
     base = structure.parent.resolve()
-    algorithm = (_child(root, "Algorithm").text or "").strip() if _child(root, "Algorithm") is not None else "fixedStep"
+    algorithm = (child(root, "Algorithm").text or "").strip() if child(root, "Algorithm") is not None else "fixedStep"
     if algorithm != "fixedStep":
         raise ScenarioError(f"{where}: Algorithm {algorithm!r}: this master runs fixedStep only")
-    start = _number(_child(root, "StartTime").text, f"{where}: StartTime") if _child(root, "StartTime") is not None else 0.0
-    end = _child(root, "EndTime")
+    start = number(child(root, "StartTime").text, f"{where}: StartTime") if child(root, "StartTime") is not None else 0.0
+    end = child(root, "EndTime")
     if stop_time is None:
         if end is None:
             raise ScenarioError(f"{where}: no EndTime (OSP-IS 0.1 has none; libcosim's 0.1.1 schema does): "
                                 f"give the stop time")
-        stop_time = _number(end.text, f"{where}: EndTime")
+        stop_time = number(end.text, f"{where}: EndTime")
     if step is None:
-        step = _number(_child(root, "BaseStepSize").text, f"{where}: BaseStepSize") \
-            if _child(root, "BaseStepSize") is not None else 0.1
+        step = number(child(root, "BaseStepSize").text, f"{where}: BaseStepSize") \
+            if child(root, "BaseStepSize") is not None else 0.1
     name = re.sub(r"[^A-Za-z0-9_.-]", "_", base.name.removesuffix("_osp"))[:100] or "osp"
     data = {"name": name if name not in (".", "..") else "osp", "start_time": start, "stop_time": stop_time,
             "step": step, "output_visibility": "communication_point",  # libcosim's multi-rate semantics
             "components": {}, "connections": [],
             "logging": {"variables": []}}
     interfaces, emds, order = {}, {}, []
-    simulators = _child(root, "Simulators")
-    for i, simulator in enumerate(_children(simulators, "Simulator") if simulators is not None else []):
+    simulators = child(root, "Simulators")
+    for i, simulator in enumerate(children(simulators, "Simulator") if simulators is not None else []):
         component = simulator.get("name")
         at = f"{where}: Simulator {component!r}" if component else f"{where}: Simulators[{i}]"
         if not component:
@@ -501,9 +486,9 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
         order.append(component)
         entry = {"fmu": str(fmu), "parameters": {}}
         if simulator.get("stepSize") is not None:
-            entry["step"] = _number(simulator.get("stepSize"), f"{at}: stepSize")
-        values = _child(simulator, "InitialValues")
-        for k, initial in enumerate(_children(values, "InitialValue") if values is not None else []):
+            entry["step"] = number(simulator.get("stepSize"), f"{at}: stepSize")
+        values = child(simulator, "InitialValues")
+        for k, initial in enumerate(children(values, "InitialValue") if values is not None else []):
             variable_name = initial.get("variable")
             here = f"{at}: InitialValue {variable_name!r}" if variable_name else f"{at}: InitialValues[{k}]"
             if not variable_name:
@@ -511,7 +496,7 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
             typed = [c for c in initial if isinstance(c.tag, str)]
             if len(typed) != 1:
                 raise ScenarioError(f"{here}: needs one Real, Integer, Boolean or String element, has {len(typed)}")
-            kind, text = _local(typed[0].tag), typed[0].get("value")
+            kind, text = local(typed[0].tag), typed[0].get("value")
             if text is None:
                 raise ScenarioError(f"{here}: {kind} has no value attribute")
             try:
@@ -549,12 +534,12 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
             entry["assume_unit"] = va.unit or vb.unit  # libcosim copies the value as it is
         data["connections"].append(entry)
 
-    connections = _child(root, "Connections")
+    connections = child(root, "Connections")
     connections = list(connections) if connections is not None else []
     for i, element in enumerate(connections):
-        kind, at = _local(element.tag), f"{where}: Connections[{i}] ({_local(element.tag)})"
+        kind, at = local(element.tag), f"{where}: Connections[{i}] ({local(element.tag)})"
         end_tag = {"VariableConnection": "Variable", "VariableGroupConnection": "VariableGroup"}.get(kind)
-        ends = [(e.get("simulator"), e.get("name")) for e in _children(element, end_tag)] if end_tag else []
+        ends = [(e.get("simulator"), e.get("name")) for e in children(element, end_tag)] if end_tag else []
         if end_tag and len(ends) != 2:
             raise ScenarioError(f"{at}: needs two {end_tag} ends, has {len(ends)}")
         for simulator, name in ends:
@@ -569,17 +554,17 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
         elif kind == "SignalGroupConnection":
             raise ScenarioError(f"{at}: signal groups (VectorSum functions) are not supported by this master")
         elif kind == "SignalConnection":
-            signals, variables = _children(element, "Signal"), _children(element, "Variable")
+            signals, variables = children(element, "Signal"), children(element, "Variable")
             if len(signals) != 1 or len(variables) != 1:
                 raise ScenarioError(f"{at}: needs one Signal and one Variable, has {len(signals)} and {len(variables)}")
             for end, keys in ((signals[0], ("function", "name")), (variables[0], ("simulator", "name"))):
                 missing = [k for k in keys if not end.get(k)]
                 if missing:
-                    raise ScenarioError(f"{at}: a {_local(end.tag)} without a {missing[0]} attribute")
+                    raise ScenarioError(f"{at}: a {local(end.tag)} without a {missing[0]} attribute")
     transforms = []
-    functions = _child(root, "Functions")
+    functions = child(root, "Functions")
     for function in (functions if functions is not None else []):
-        kind, fname = _local(function.tag), function.get("name")
+        kind, fname = local(function.tag), function.get("name")
         at = f"{where}: Functions/{kind} {fname!r}"
         if kind != "LinearTransformation":
             raise ScenarioError(f"{at}: only LinearTransformation functions are supported by this master")
@@ -587,9 +572,9 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
             raise ScenarioError(f"{at}: has no name")
         signal_ends = {}
         for element in connections:
-            if _local(element.tag) != "SignalConnection":
+            if local(element.tag) != "SignalConnection":
                 continue
-            signal, var = _child(element, "Signal"), _child(element, "Variable")
+            signal, var = child(element, "Signal"), child(element, "Variable")
             if signal is not None and var is not None and signal.get("function") == fname:
                 signal_ends[signal.get("name")] = (var.get("simulator"), var.get("name"))
         if set(signal_ends) != {"in", "out"}:
@@ -598,24 +583,23 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
         variable(*signal_ends["in"], at), variable(*signal_ends["out"], at)
         source, target = ".".join(signal_ends["in"]), ".".join(signal_ends["out"])
         data["connections"].append({"from": source, "to": target})
-        transforms.append((source, target, _number(function.get("factor", "1"), f"{at}: factor"),
-                           _number(function.get("offset", "0"), f"{at}: offset"), at))
+        transforms.append((source, target, number(function.get("factor", "1"), f"{at}: factor"),
+                           number(function.get("offset", "0"), f"{at}: offset"), at))
     named = {f.get("name") for f in (functions if functions is not None else [])}
     for i, element in enumerate(connections):
-        signal = _child(element, "Signal") if _local(element.tag) == "SignalConnection" else None
+        signal = child(element, "Signal") if local(element.tag) == "SignalConnection" else None
         if signal is not None and signal.get("function") not in named:
             raise ScenarioError(f"{where}: Connections[{i}] (SignalConnection): no function {signal.get('function')!r} "
                          f"(Functions: {', '.join(sorted(n for n in named if n)) or 'none'})")
     data["logging"]["variables"], data["logging"]["decimation"] = _logged(base, interfaces, order)
     scenario = from_dict(data, where)
     built = system_mod.build(scenario)
-    derived = {(f"{l.source.component}.{l.source.variable.name}", f"{l.target.component}.{l.target.variable.name}"):
-               l.convert for l in built.links}
+    derived = link_conversions(built)
     for source, target, factor, offset, at in transforms:
         convert = derived.get((source, target))
         if convert is None:  # the pair is also a plain connection: the master keeps one link per input
             raise ScenarioError(f"{at}: {source} -> {target} is connected twice (also without the function)")
-        if abs(convert.factor - factor) > 1e-12 * abs(factor) or abs(convert.offset - offset) > 1e-12:
+        if not same_conversion(convert, factor, offset):
             raise ScenarioError(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
                                 f"conversion of the variables' units ({convert.factor}, {convert.offset}); "
                                 f"this master converts by units only")
@@ -638,7 +622,7 @@ def _logged(base: Path, interfaces: dict, order: list) -> tuple[list, int]:
         except ET.ParseError as error:
             raise ScenarioError(f"{log}: not XML: {error}") from None
         names, factors = [], []
-        for i, simulator in enumerate(_children(root, "simulator")):
+        for i, simulator in enumerate(children(root, "simulator")):
             name = simulator.get("name")
             at = f"{log}: simulator {name!r}" if name else f"{log}: simulator[{i}]"
             if not name:
@@ -651,7 +635,7 @@ def _logged(base: Path, interfaces: dict, order: list) -> tuple[list, int]:
             if factor < 1:
                 raise ScenarioError(f"{at}: decimationFactor {text!r} is not a whole number >= 1")
             factors.append(factor)
-            for k, var in enumerate(_children(simulator, "variable")):
+            for k, var in enumerate(children(simulator, "variable")):
                 if not var.get("name"):
                     raise ScenarioError(f"{at}: variable[{k}] has no name")
                 names.append(f"{name}.{var.get('name')}")

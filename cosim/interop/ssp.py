@@ -32,7 +32,10 @@ from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
 from ..core import system as system_mod
-from ..core.scenario import Scenario, ScenarioError, from_dict
+from ..core.scenario import Scenario, from_dict
+from ..errors import ScenarioError
+from ._common import link_conversions, same_conversion
+from ._xml import local, number
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -40,7 +43,7 @@ NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "osp": "https://opensimulationplatform.com/SSP/OSPAnnotations"}
 OSP = "com.opensimulationplatform"
 PARAMETER_SET = "initial"
-_TYPE_TAG = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String"}
+_TYPES = ("Real", "Integer", "Boolean", "String")  # the ssc/ssv element names are the FMI type names
 
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
@@ -146,12 +149,12 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
                {l.target.variable.name for l in sys.links if l.target.component == name}
         for var in interface.variables.values():
             if var.name in used or var.causality in ("input", "output"):
-                kind = {"calculatedParameter": "calculatedParameter"}.get(var.causality, var.causality)
+                kind = var.causality
                 if kind not in ("input", "output", "parameter", "calculatedParameter"):
                     continue
                 connector = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": var.name, "kind": kind})
                 attributes = {"unit": var.unit} if var.unit and var.type == "Real" else {}
-                ET.SubElement(connector, _q("ssc", _TYPE_TAG.get(var.type, "Real")), attributes)
+                ET.SubElement(connector, _q("ssc", var.type if var.type in _TYPES else "Real"), attributes)
         if name in settings:
             ssv = f"resources/{name}.ssv"
             files[ssv] = _parameter_set(settings[name])
@@ -207,15 +210,6 @@ _CONNECTION_CHILDREN = ("LinearTransformation", "ConnectionGeometry", "Annotatio
 _BOOLEAN = {"true": True, "1": True, "false": False, "0": False}  # xs:boolean
 
 
-def _local(tag) -> str:
-    return tag.rpartition("}")[2] if isinstance(tag, str) else ""
-
-
-def _number(text, where: str) -> float:
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        raise ScenarioError(f"{where}: expected a number, got {text!r}") from None
 
 
 def _uri_path(source: str, base: Path, where: str) -> Path:
@@ -252,7 +246,7 @@ def _osp(element, name: str):
     for annotation in element.iter(_q("ssc", "Annotation")):
         if annotation.get("type") == OSP:
             for found in annotation.iter():
-                if _local(found.tag) == name and found.tag.startswith(("{https://opensimulationplatform.com/",
+                if local(found.tag) == name and found.tag.startswith(("{https://opensimulationplatform.com/",
                                                                        "{http://opensimulationplatform.com/")):
                     return found
     return None
@@ -266,14 +260,14 @@ def _base_step(root, system, where: str) -> Optional[float]:
     if experiment is not None:
         base = _osp(experiment, "FixedStepAlgorithm")
         if base is not None:
-            return _number(base.get("baseStepSize"), f"{where}: osp:FixedStepAlgorithm baseStepSize")
+            return number(base.get("baseStepSize"), f"{where}: osp:FixedStepAlgorithm baseStepSize")
     for annotation in system.findall("ssd:Annotations/ssc:Annotation", NS):
         if annotation.get("type") != OMS:
             continue
         for element in annotation.iter():
-            if _local(element.tag) == "FixedStepMaster":
-                return _number(element.get("stepSize"), f"{where}: OMSimulator FixedStepMaster stepSize")
-            if _local(element.tag) == "VariableStepMaster":
+            if local(element.tag) == "FixedStepMaster":
+                return number(element.get("stepSize"), f"{where}: OMSimulator FixedStepMaster stepSize")
+            if local(element.tag) == "VariableStepMaster":
                 raise ScenarioError(f"{where}: System {system.get('name')!r} asks for OMSimulator's "
                                     f"VariableStepMaster; this master steps at a fixed step: give the step")
     return None
@@ -420,7 +414,7 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
     elements = system.find("ssd:Elements", NS)
     elements = list(elements) if elements is not None else []
     for element in elements:
-        kind = _local(element.tag)
+        kind = local(element.tag)
         if kind == "System":
             raise ScenarioError(f"{at_system}: nested ssd:System {element.get('name')!r}: hierarchical systems are "
                                 f"not supported by this master (flatten it: one System of Components)")
@@ -433,12 +427,12 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
     if step is None:
         raise ScenarioError(f"{where}: no base step (neither an OSP FixedStepAlgorithm in the DefaultExperiment "
                             f"nor an OMSimulator FixedStepMaster): give the step")
-    start = _number(experiment.get("startTime", "0"), f"{where}: DefaultExperiment startTime") \
+    start = number(experiment.get("startTime", "0"), f"{where}: DefaultExperiment startTime") \
         if experiment is not None else 0.0
     if stop_time is None:
         if experiment is None or experiment.get("stopTime") is None:
             raise ScenarioError(f"{where}: the DefaultExperiment has no stopTime: give the stop time")
-        stop_time = _number(experiment.get("stopTime"), f"{where}: DefaultExperiment stopTime")
+        stop_time = number(experiment.get("stopTime"), f"{where}: DefaultExperiment stopTime")
     ssd_units = _ssd_units(root)
     data = {"name": root.get("name") or archive.stem, "description": system.get("description", ""),
             "output_visibility": output_visibility, "start_time": start, "stop_time": stop_time,
@@ -446,7 +440,7 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
     interfaces, connectors, order = {}, {}, []
     logged = data["logging"]["variables"]
     for component in elements:
-        if _local(component.tag) != "Component":
+        if local(component.tag) != "Component":
             continue
         name = component.get("name")
         at = f"{where}: Component {name!r}"
@@ -465,11 +459,11 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
         entry = {"fmu": str(fmu), "parameters": {}}
         hint = _osp(component, "StepSizeHint")
         if hint is not None:
-            entry["step"] = _number(hint.get("value"), f"{at}: osp:StepSizeHint")
+            entry["step"] = number(hint.get("value"), f"{at}: osp:StepSizeHint")
         declared = component.findall("ssd:Connectors/ssd:Connector", NS)
         connectors[name] = {}
         for connector in declared:
-            typed = next((c for c in connector if _local(c.tag) in _TYPE_TAG), None)
+            typed = next((c for c in connector if local(c.tag) in _TYPES), None)
             connectors[name][connector.get("name")] = typed.get("unit") if typed is not None else None
             if connector.get("kind") == "output":
                 logged.append(f"{name}.{connector.get('name')}")
@@ -501,7 +495,7 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
                     sources[key] = (value, f"{at}: {origin}")
                     data["components"][component]["parameters"][variable] = value
     for component in elements:
-        if _local(component.tag) == "Component":
+        if local(component.tag) == "Component":
             bind(component, component.get("name"), f"{where}: Component {component.get('name')!r}")
     bind(system, None, at_system)
 
@@ -510,9 +504,9 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
         a, ca, b, cb = (connection.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector"))
         at = f"{where}: Connection {a or '(system)'}.{ca} -> {b or '(system)'}.{cb}"
         for element in connection:
-            if isinstance(element.tag, str) and _local(element.tag) not in _CONNECTION_CHILDREN:
-                kind = "value-map transformations are" if _local(element.tag) in _MAPS else "it is"
-                raise ScenarioError(f"{at}: ssc:{_local(element.tag)}: {kind} not supported by this master "
+            if isinstance(element.tag, str) and local(element.tag) not in _CONNECTION_CHILDREN:
+                kind = "value-map transformations are" if local(element.tag) in _MAPS else "it is"
+                raise ScenarioError(f"{at}: ssc:{local(element.tag)}: {kind} not supported by this master "
                                     f"(only ssc:LinearTransformation)")
         if b is None and a in interfaces:  # the system's own output connector: exposes a component output
             logged.append(f"{a}.{ca}")
@@ -531,18 +525,17 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
         suppress = _BOOLEAN.get(connection.get("suppressUnitConversion", "false").strip())
         transform = connection.find("ssc:LinearTransformation", NS)
         if transform is not None:
-            transforms.append((source, target, _number(transform.get("factor", "1"), f"{at}: factor"),
-                               _number(transform.get("offset", "0"), f"{at}: offset"), at))
+            transforms.append((source, target, number(transform.get("factor", "1"), f"{at}: factor"),
+                               number(transform.get("offset", "0"), f"{at}: offset"), at))
         elif suppress:
             transforms.append((source, target, 1.0, 0.0, f"{at} (suppressUnitConversion, no transformation)"))
     logged[:] = list(dict.fromkeys(logged))
     scenario = from_dict(data, where)
     built = system_mod.build(scenario)  # the master's own unit conversions
-    derived = {(f"{l.source.component}.{l.source.variable.name}", f"{l.target.component}.{l.target.variable.name}"):
-               l.convert for l in built.links}
+    derived = link_conversions(built)
     for source, target, factor, offset, at in transforms:
         convert = derived[source, target]
-        if abs(convert.factor - factor) > 1e-12 * abs(factor) or abs(convert.offset - offset) > 1e-12:
+        if not same_conversion(convert, factor, offset):
             raise ScenarioError(f"{at}: LinearTransformation factor {factor} offset {offset} differs from the "
                                 f"unit conversion of the connectors ({convert.factor}, {convert.offset}); "
                                 f"this master converts by units only")
@@ -568,8 +561,8 @@ def _split(full: str, order: list, at: str) -> tuple[str, str]:
 
 def _parameter_value(parameter, interface, variable: str, at: str):
     typed = next((c for c in parameter if isinstance(c.tag, str) and c.tag.startswith("{" + NS["ssv"])), None)
-    kind = _local(typed.tag) if typed is not None else None
-    if kind not in _TYPE_TAG:
+    kind = local(typed.tag) if typed is not None else None
+    if kind not in _TYPES:
         raise ScenarioError(f"{at}: {kind or 'no value'}: only ssv Real, Integer, Boolean and String values are read")
     text = typed.get("value")
     try:

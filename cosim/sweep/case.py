@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 ROW_SUFFIX = ".row.json"
+WORK = "fmu_work"  # under a case's folder, while it runs
 
 
 def _clean(value):
@@ -82,7 +83,7 @@ def run_case(spec: dict) -> dict:
     sim = None
     try:
         from ..analysis.evaluate import evaluate_run, headline
-        from ..analysis.results import read_csv
+        from ..core.recorder import read_csv
         from ..core.scenario import from_dict
         from ..core.simulation import Simulation
         source = Path(spec["source"]) if spec.get("source") else None
@@ -186,8 +187,6 @@ def run_in_subprocess(spec: dict) -> dict:
     _write_row(spec, row)
     return row
 
-
-WORK = "fmu_work"  # under a case's folder, while it runs
 
 
 def died_row(spec: dict, error: str) -> dict:

@@ -12,8 +12,8 @@ from typing import Optional
 from pydantic import ValidationError
 
 from ..core import scenario as scenario_mod
-from ..core.scenario import Scenario, ScenarioError, explain
-from ..errors import SweepError
+from ..core.scenario import Scenario, explain
+from ..errors import ScenarioError, SweepError
 from .spec import MAX_CASES, SPECIAL_AXES, Case, SweepFile, axis_key, bad_key, parse_axis
 
 

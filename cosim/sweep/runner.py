@@ -156,12 +156,6 @@ def _parameters(function) -> set:
         return set()
 
 
-def _died_row(spec: dict, text: str) -> dict:
-    """The row of a case whose process died (its metadata, left 'running', says so too)."""
-    from .case import died_row
-    return died_row(spec, text)
-
-
 def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, scheduler: Optional[str] = None,
         cluster: Optional[Cluster] = None, table_format: str = "csv", isolation: str = "worker",
         plots: bool = True, progress: bool = True, runner: Optional[str] = None, verbose: bool = False,
@@ -314,10 +308,10 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
                 future.release()
                 submit()
                 continue
-            row = _died_row(spec, "the worker process died while running this case (a crash in an FMU, e.g. a "
+            row = sweep_case.died_row(spec, "the worker process died while running this case (a crash in an FMU, e.g. a "
                                   f"segmentation fault, or out of memory); Dask: {error}")
         except Exception as error:  # noqa: BLE001 - any other failure is this case's
-            row = _died_row(spec, f"{type(error).__name__}: {error}")
+            row = sweep_case.died_row(spec, f"{type(error).__name__}: {error}")
         future.release()
         rows[spec["index"]] = row
         failed += row["status"] != "ok"

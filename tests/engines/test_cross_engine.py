@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.analysis.results import read_csv
 from cosim.core import scenario, simulation
+from cosim.core.recorder import read_csv
 from tests.support import REPO
 from tests.support.interop import step_ecos
 

@@ -13,10 +13,10 @@ output_visibility 'communication_point'), unlike ecos ('after_step').
 import numpy as np
 import pytest
 
-from cosim.analysis.results import read_csv
 from cosim.core import simulation
+from cosim.core.recorder import read_csv
+from cosim.interop import engines
 from tests.support.interop import c_ship_case, course_change, with_current
-from tools import cross_engine_report as engines
 
 pytest.importorskip("libcosimpy")
 STOP = 1000.0

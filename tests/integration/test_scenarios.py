@@ -6,9 +6,9 @@ import math
 import pytest
 
 from cosim import cli
-from cosim.analysis.results import read_csv
 from cosim.core import scenario as scenario_mod
 from cosim.core import system as system_mod
+from cosim.core.recorder import read_csv
 from cosim.core.simulation import Simulation
 from tests.support import REPO
 

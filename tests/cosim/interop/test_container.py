@@ -23,9 +23,9 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from cosim import cli
-from cosim.analysis.results import read_csv
 from cosim.core import model_description, simulation
 from cosim.core import scenario as scenario_mod
+from cosim.core.recorder import read_csv
 from cosim.interop import container
 from tests.support import REPO
 

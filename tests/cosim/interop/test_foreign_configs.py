@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.analysis.results import read_csv
 from cosim.core import scenario as scenario_mod
 from cosim.core import simulation
+from cosim.core.recorder import read_csv
 from cosim.interop import osp, ssp
 from tests.support import REPO
 from tests.support.interop import step_ecos
@@ -80,9 +80,9 @@ def assert_identical(ours: dict, theirs: dict, columns):
 
 def libcosim(execution, scenario) -> dict:
     pytest.importorskip("libcosimpy")
-    from tools import cross_engine_report as engines
-    engines._quiet_libcosim()
-    return engines._libcosim_samples(execution, scenario, None)
+    from cosim.interop import engines
+    engines.quiet_libcosim()
+    return engines.libcosim_samples(execution, scenario, None)
 
 
 def schema_valid(document: Path, xsd: str):

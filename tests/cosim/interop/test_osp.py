@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from cosim import cli
-from cosim.analysis.results import read_csv
 from cosim.core import scenario as scenario_mod
 from cosim.core import simulation
+from cosim.core.recorder import read_csv
 from cosim.interop import osp
 from tests.support import REPO
 

@@ -13,9 +13,9 @@ import pytest
 
 from cosim import cli, sweep
 from cosim.analysis.evaluate import evaluate
-from cosim.analysis.results import read_csv
 from cosim.core import simulation
 from cosim.core.metric_kinds import HEADLINE
+from cosim.core.recorder import read_csv
 from cosim.sweep.case import _clean
 from tests.support.sweep import load, write_sweep
 

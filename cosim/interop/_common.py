@@ -1,0 +1,14 @@
+"""What the SSP and OSP-IS readers share beyond XML: the unit conversions this master derives
+for a system's connections, against which an imported LinearTransformation is checked."""
+from __future__ import annotations
+
+
+def link_conversions(system) -> dict:
+    """("component.variable" source, target) -> the Conversion the master applies on that link."""
+    return {(f"{link.source.component}.{link.source.variable.name}",
+             f"{link.target.component}.{link.target.variable.name}"): link.convert for link in system.links}
+
+
+def same_conversion(convert, factor: float, offset: float) -> bool:
+    """An imported factor and offset equal the derived conversion (relative 1e-12, absolute 1e-12)."""
+    return abs(convert.factor - factor) <= 1e-12 * abs(factor) and abs(convert.offset - offset) <= 1e-12
