@@ -112,3 +112,10 @@ def pid_ship(c_fmus, **top):
                                   "ship.rudder_order", "pid.n_orders"]},
         **top,
     }
+
+
+def failing_loop(stop_time=20.0):
+    """The loop with an event at 5 s that the ShipPlant refuses (T = -1): the run stops on an FMU error."""
+    data = loop_dict(stop_time)
+    data["events"].append({"time": 5.0, "set": {"ship.T": -1.0}})  # tunable; the ShipPlant refuses it
+    return data

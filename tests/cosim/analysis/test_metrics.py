@@ -1,4 +1,4 @@
-"""cosim.metrics on synthetic signals whose answers are known in closed form."""
+"""cosim.analysis.metrics on synthetic signals whose answers are known in closed form."""
 import json
 import math
 

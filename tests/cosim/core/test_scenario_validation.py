@@ -1,4 +1,4 @@
-"""cosim.scenario: a scenario file is refused before anything runs, with a message that
+"""cosim.core.scenario: a scenario file is refused before anything runs, with a message that
 names the file and the key (from_dict for data, load for TOML files)."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""cosim.system.build: the scenario checked against the FMUs' modelDescriptions; every
+"""cosim.core.system.build: the scenario checked against the FMUs' modelDescriptions; every
 problem is reported at once, naming the file, the component, the variable and what
 was expected."""
 from __future__ import annotations

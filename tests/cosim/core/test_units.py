@@ -1,4 +1,4 @@
-"""cosim.units.conversion directly, and a unit conversion on a live connection
+"""cosim.core.units.conversion directly, and a unit conversion on a live connection
 (our ShipPlant's heading in rad into the third-party C PID's course_meas_deg)."""
 from __future__ import annotations
 

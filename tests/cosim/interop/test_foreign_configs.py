@@ -1,6 +1,6 @@
 """SSP archives and OSP configurations written the way other tools write them (templates in
-thirdparty_configs/, pointing at this project's FMUs): imported by cosim.ssp.load and
-cosim.osp.load, run, and compared with the same loop run from our TOML scenario (bit for
+thirdparty_configs/, pointing at this project's FMUs): imported by cosim.interop.ssp.load and
+cosim.interop.osp.load, run, and compared with the same loop run from our TOML scenario (bit for
 bit) and, where the other engine reads the form, with libcosim and ecos run on the very
 same files. What this master cannot run is refused naming the element and the file.
 

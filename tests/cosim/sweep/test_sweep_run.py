@@ -30,7 +30,7 @@ steering_step = [6.0, 8.0]
 
 
 def alone(s, case, fmus, folder) -> dict:
-    """The same case run on its own with cosim.simulation, in this process."""
+    """The same case run on its own with cosim.core.simulation, in this process."""
     scenario = s.case_scenario(case)
     sim = simulation.run(scenario, fmus=fmus, out=folder / case.label)
     columns = read_csv(sim.result_csv)
