@@ -36,14 +36,18 @@ Choices where the paper is silent (see also docs of the parameters in VARIABLES)
 * Fuzzy outputs scale the gains "relative" by default with authority 0.5: read raw,
   dKi (up to ~0.8) dwarfs Ki0 (~0.004, eq. 46) and dKp/dKd (up to ~27) rival Kp0 ~6;
   the loop then limit-cycles. "relative" keeps each gain within Kx0 (1 +- 0.5 * 0.89).
-* The integrator integrates Ki*s (the gain before the integrator), so a scheduled Ki
-  change does not rescale the accumulated integral.
+* The integrator integrates Ki*s (the gain before the integrator, ki_placement =
+  "inside"), so a scheduled Ki change does not rescale the accumulated integral;
+  ki_placement = "outside" gives I = Ki * integral of s dt.
 * At the first instant there is no previous sample: the difference derivative is 0.
 * The order before t0 is taken as 0 (amidships) for rudder_travel and
   rudder_order_changes. An unchanged order at an instant still counts as a steering
   operation (it is a steering instant); rudder_order_changes counts real changes.
 * No anti-windup by default (the paper has none); anti_windup = "conditional" stops
-  integrating while the order is at the rudder limit and the integral pushes outward.
+  integrating while the order is at the rudder limit and the integral pushes outward;
+  "integral_separation" integrates only while |e| <= integral_band (5 deg), so the
+  integral does not wind up during a course change (with Ki/Kp = 0.001 1/s what it
+  gathers in the turn is released with a 1000 s time constant: the standing error).
 * Without g(e) the error difference is taken across the +-pi wrap (a course change
   through south does not kick the derivative).
 """
@@ -58,7 +62,8 @@ MODES = ("pid", "fuzzy_pid", "nf", "nd", "nfad")
 GAIN_SOURCES = ("gain_shaping", "direct")
 FUZZY_SCALINGS = ("relative", "raw")
 DERIVATIVE_SOURCES = ("error_difference", "yaw_rate")
-ANTI_WINDUPS = ("none", "conditional")
+ANTI_WINDUPS = ("none", "conditional", "integral_separation")
+KI_PLACEMENTS = ("inside", "outside")
 
 _FUZZY_MODES = ("fuzzy_pid", "nf", "nd", "nfad")
 
@@ -129,7 +134,14 @@ class NfadAutopilot:
            "PID derivative: error_difference (difference of g(e) over the steering step) | yaw_rate (-r, chain rule through g)"),
         _p("anti_windup", "string", "", "none",
            "integrator anti-windup: none (the paper) | conditional (do not integrate while the order is "
-           "at the rudder limit and the integral would push it further)"),
+           "at the rudder limit and the integral would push it further) | integral_separation (integrate "
+           "only while |e| <= integral_band: no integral builds up during a course change)"),
+        _p("integral_band", "real", "rad", math.radians(5.0),
+           "error band of anti_windup = integral_separation: the integral only runs while |e| <= this"),
+        _p("ki_placement", "string", "", "inside",
+           "where the integral gain sits: inside (I = integral of Ki s dt: a scheduled Ki change does not "
+           "rescale the accumulated integral; Simulink's parallel PID block, the listing's PID Controller3, "
+           "puts I before its integrator) | outside (I = Ki * integral of s dt: the literal Ki/s of eq. 45-46)"),
         _p("fuzzy_resolution", "integer", "", DEFAULT_RESOLUTION,
            "fuzzy universe grid intervals between adjacent set vertices"),
         # --- inputs
@@ -158,7 +170,8 @@ class NfadAutopilot:
         _o("kd_effective", "real", "s", 0.0, "Kd used at the latest steering instant"),
     ]
 
-    _STATE_KEYS = ("t0", "next_k", "integral", "integral_rate", "prev_signal",
+    _STATE_KEYS = ("t0", "next_k", "integral", "integral_rate", "prev_signal", "signal_integral",
+                   "prev_error",
                    "rudder_order", "steering_operations", "rudder_order_changes",
                    "late_steering_instants", "energy_J", "rudder_order_integral_sq",
                    "rudder_travel", "heading_error", "pid_output", "kp_effective",
@@ -178,6 +191,8 @@ class NfadAutopilot:
         self._integral = 0.0  # rad, the integral term of u
         self._integral_rate = 0.0  # rad/s, Ki s at the latest instant (forward Euler)
         self._prev_signal = None  # s at the latest instant (None before t0)
+        self._signal_integral = 0.0  # rad s, integral of s dt (ki_placement = "outside")
+        self._prev_error = 0.0  # e at the latest instant (integral separation)
 
     # ------------------------------------------------------------------ protocol
     def validate(self):
@@ -205,6 +220,7 @@ class NfadAutopilot:
         choice("fuzzy_scaling", FUZZY_SCALINGS)
         choice("derivative_source", DERIVATIVE_SOURCES)
         choice("anti_windup", ANTI_WINDUPS)
+        choice("ki_placement", KI_PLACEMENTS)
         num("steering_step", lo=0.0)
         num("design_K", nonzero=True)  # eq. 45-46 divide by 3K
         num("design_T", lo=0.0, lo_open=True)
@@ -219,6 +235,7 @@ class NfadAutopilot:
         num("error_quantization", lo=0.0, lo_open=True)
         num("rate_quantization", lo=0.0, lo_open=True)
         num("rudder_limit", lo=0.0, lo_open=True)
+        num("integral_band", lo=0.0, lo_open=True)
         r = self.fuzzy_resolution
         if isinstance(r, bool) or not isinstance(r, numbers.Integral) or not 1 <= r <= 10000:
             raise ParameterError("fuzzy_resolution", r, "must be an integer in 1..10000")
@@ -234,6 +251,8 @@ class NfadAutopilot:
         self._integral = 0.0
         self._integral_rate = 0.0
         self._prev_signal = None
+        self._signal_integral = 0.0
+        self._prev_error = 0.0
         self.rudder_order = 0.0
         self.steering_operations = 0
         self.rudder_order_changes = 0
@@ -276,6 +295,8 @@ class NfadAutopilot:
             "integral": self._integral,
             "integral_rate": self._integral_rate,
             "prev_signal": self._prev_signal,
+            "signal_integral": self._signal_integral,
+            "prev_error": self._prev_error,
             "rudder_order": self.rudder_order,
             "steering_operations": self.steering_operations,
             "rudder_order_changes": self.rudder_order_changes,
@@ -300,6 +321,8 @@ class NfadAutopilot:
         self._integral_rate = float(state["integral_rate"])
         p = state["prev_signal"]
         self._prev_signal = None if p is None else float(p)
+        self._signal_integral = float(state["signal_integral"])
+        self._prev_error = float(state["prev_error"])
         for k in ("steering_operations", "rudder_order_changes", "late_steering_instants"):
             setattr(self, k, int(state[k]))
         for k in ("rudder_order", "energy_J", "rudder_order_integral_sq", "rudder_travel",
@@ -320,7 +343,10 @@ class NfadAutopilot:
 
     def _winding_up(self) -> bool:
         """Conditional integration: the held order is at the limit and the integral
-        would push it further into it."""
+        would push it further into it; integral separation: the error at the previous
+        instant (the sample the forward-Euler step integrates) is outside the band."""
+        if self.anti_windup == "integral_separation":
+            return abs(self._prev_error) > float(self.integral_band)
         if self.anti_windup != "conditional":
             return False
         at_limit = abs(self.rudder_order) >= float(self.rudder_limit) * (1.0 - 1e-12)
@@ -367,6 +393,7 @@ class NfadAutopilot:
             ds = _wrap(s - self._prev_signal) / dt
         if self._prev_signal is not None and dt > 0.0 and not self._winding_up():
             self._integral += self._integral_rate * dt  # forward Euler of Ki s
+            self._signal_integral += self._prev_signal * dt  # forward Euler of s
         kp, ki, kd = self.base_gains()
         if mode in _FUZZY_MODES:
             e_q = s * _DEG * float(self.error_quantization)  # 4.2.2: Ke = 0.2 per degree
@@ -380,8 +407,11 @@ class NfadAutopilot:
                 kp += dkp
                 ki += dki
                 kd += dkd
+        if self.ki_placement == "outside":
+            self._integral = ki * self._signal_integral  # Ki * integral of s (eq. 45-46: Ki/s)
         u = kp * s + self._integral + kd * ds  # eq. 45-46 in discrete time
         self._integral_rate = ki * s
+        self._prev_error = e
         self._prev_signal = s
         d = math.tanh(float(self.w2) * u) if mode in _H_MODES else u  # 4.3: h(u)
         lim = float(self.rudder_limit)
@@ -401,7 +431,8 @@ class NfadAutopilot:
 # parameters are fixed (settable until initialization ends); the rest is read at every
 # steering instant and stays tunable.
 _CHOICES = {"mode": MODES, "gain_source": GAIN_SOURCES, "fuzzy_scaling": FUZZY_SCALINGS,
-            "derivative_source": DERIVATIVE_SOURCES, "anti_windup": ANTI_WINDUPS}
+            "derivative_source": DERIVATIVE_SOURCES, "anti_windup": ANTI_WINDUPS,
+            "ki_placement": KI_PLACEMENTS}
 for _v in NfadAutopilot.VARIABLES:
     if _v["name"] in ("steering_step", "fuzzy_resolution"):
         _v["variability"] = "fixed"

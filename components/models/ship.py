@@ -88,6 +88,11 @@ VARIABLES = [
     dict(name="servo_time_constant", kind="parameter", unit="s", start=1.0,
          description="Steering gear time constant: 1 s = listing's servo sat(delta_c - delta); "
                      "0 = ideal rate limiter"),
+    dict(name="rudder_hold_interval", kind="parameter", unit="s", start=0.0, variability="fixed",
+         description="0 (text reading) = the ship sees the steering gear's output continuously; > 0 (Simulink "
+                     "listing: Integrator3 -> Zero-Order Hold, SampleTime 8) = the ship sees the gear's output "
+                     "sampled at t0 + k * rudder_hold_interval and held until the next sample (rudder_angle); "
+                     "the gear itself (servo_angle) keeps following rudder_order"),
     # initial state
     dict(name="initial_heading", kind="parameter", unit="rad", start=0.0, variability="fixed",
          description="Heading at the start time (clockwise from north)"),
@@ -122,6 +127,12 @@ VARIABLES = [
          description="Actual rudder angle after the steering gear"),
     dict(name="rudder_rate", kind="output", unit="rad/s", start=0.0,
          description="Actual rudder rate of the steering gear"),
+    dict(name="servo_angle", kind="output", unit="rad", start=0.0,
+         description="Steering gear output (the listing's Integrator3); equals rudder_angle unless "
+                     "rudder_hold_interval > 0"),
+    dict(name="rudder_hold_samples", kind="output", type="integer", start=0,
+         description="Samples taken by the zero-order hold so far (t0 included; 0 when "
+                     "rudder_hold_interval = 0)"),
     dict(name="sway_velocity", kind="output", unit="m/s", start=0.0,
          description="Sway velocity v (state-space model; 0 for the Nomoto model)"),
     dict(name="position_north", kind="output", unit="m", start=0.0, description="North position"),
@@ -161,6 +172,9 @@ class ShipPlant:
         self._delta = 0.0
         self._A = [[0.0, 0.0], [0.0, 0.0]]
         self._B = [0.0, 0.0]
+        self._held = 0.0  # rudder the ship sees when rudder_hold_interval > 0
+        self._t0 = 0.0
+        self._next_k = 1  # index of the next hold sample t0 + k * rudder_hold_interval
 
     # ------------------------------------------------------------------ parameters
     def particulars(self) -> clarke.ShipParticulars:
@@ -189,6 +203,9 @@ class ShipPlant:
                 raise ParameterError(name, getattr(self, name), "must be > 0")
         if self.servo_time_constant < 0.0:
             raise ParameterError("servo_time_constant", self.servo_time_constant, "must be >= 0")
+        if self.rudder_hold_interval < 0.0:
+            raise ParameterError("rudder_hold_interval", self.rudder_hold_interval,
+                                 "must be >= 0 (0 = no hold after the steering gear)")
         if self.max_internal_step <= 0.0:
             raise ParameterError("max_internal_step", self.max_internal_step, "must be > 0")
         if self.plant_model == "state_space" or self.kt_source == "clarke":
@@ -270,9 +287,45 @@ class ShipPlant:
         self._x = [0.0, float(self.initial_yaw_rate), float(self.initial_heading),
                    float(self.initial_north), float(self.initial_east)]
         self._delta = float(self.initial_rudder_angle)
+        self._t0 = float(t0)
+        self._next_k = 1
+        self._held = self._delta  # the hold's sample at t0
+        self.rudder_hold_samples = 1 if self.rudder_hold_interval > 0.0 else 0
         self._update_outputs()
 
     def advance(self, t: float, h: float) -> None:
+        t, h = float(t), float(h)
+        ti = float(self.rudder_hold_interval)
+        if ti <= 0.0:
+            self._integrate(h, held=None)
+            self._update_outputs()
+            return
+        # Zero-order hold after the gear (listing): the ship sees the gear's output sampled at
+        # t_k = t0 + k ti; the step is split at every sample inside it so each piece has one
+        # held rudder. Instants within 1e-6 ti of the step end are taken at the end (hosts
+        # that accumulate time drift by far less).
+        tol = 1e-6 * ti
+        t_end, now = t + h, t
+        while True:
+            t_k = self._t0 + self._next_k * ti  # from the integer count, never accumulated
+            if t_k > t_end + tol:
+                break
+            seg = max(0.0, min(t_k, t_end) - now)
+            if seg > 0.0:
+                self._integrate(seg, held=self._held)
+            now = max(now, min(t_k, t_end))
+            self._held = self._delta  # sample the gear output at t_k
+            self.rudder_hold_samples += 1
+            self._next_k += 1
+        if t_end - now > 0.0:
+            self._integrate(t_end - now, held=self._held)
+        self._update_outputs()
+
+    def _integrate(self, h: float, held) -> None:
+        """Advance the state by h with the order held; the dynamics see the gear's exact
+        output (held is None) or the constant rudder ``held``."""
+        if h <= 0.0:
+            return
         n = max(1, math.ceil(h / self.max_internal_step - 1e-9))
         dt = h / n
         x, delta = tuple(self._x), self._delta
@@ -280,15 +333,18 @@ class ShipPlant:
         for _ in range(n):  # classical RK4; the rudder is known exactly inside the step
             d_mid = self._rudder(delta, half)
             d_end = self._rudder(delta, dt)
-            k1 = self._derivatives(x, delta)
-            k2 = self._derivatives([a + half * b for a, b in zip(x, k1)], d_mid)
-            k3 = self._derivatives([a + half * b for a, b in zip(x, k2)], d_mid)
-            k4 = self._derivatives([a + dt * b for a, b in zip(x, k3)], d_end)
+            if held is None:
+                s0, s_mid, s_end = delta, d_mid, d_end
+            else:
+                s0 = s_mid = s_end = held
+            k1 = self._derivatives(x, s0)
+            k2 = self._derivatives([a + half * b for a, b in zip(x, k1)], s_mid)
+            k3 = self._derivatives([a + half * b for a, b in zip(x, k2)], s_mid)
+            k4 = self._derivatives([a + dt * b for a, b in zip(x, k3)], s_end)
             x = tuple(a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
                       for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
             delta = d_end
         self._x, self._delta = list(x), delta
-        self._update_outputs()
 
     def refresh_outputs(self) -> None:
         self._update_outputs()
@@ -298,16 +354,23 @@ class ShipPlant:
         self.sway_velocity, self.yaw_rate, self.heading = v, r, psi
         self.position_north, self.position_east = north, east
         self.heading_measured = psi + self.heading_disturbance
-        self.rudder_angle = self._delta
+        self.servo_angle = self._delta
+        self.rudder_angle = self._held if self.rudder_hold_interval > 0.0 else self._delta
         self.rudder_rate = rudder_rate(self._delta, self._order(), self.rudder_rate_limit,
                                        self.servo_time_constant)
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> dict:
-        return {"x": [float(a) for a in self._x], "delta": float(self._delta)}
+        return {"x": [float(a) for a in self._x], "delta": float(self._delta),
+                "held": float(self._held), "t0": self._t0, "next_k": self._next_k,
+                "hold_samples": int(self.rudder_hold_samples)}
 
     def set_state(self, state: dict) -> None:
         self._x = [float(a) for a in state["x"]]
         self._delta = float(state["delta"])
+        self._held = float(state.get("held", self._delta))
+        self._t0 = float(state.get("t0", 0.0))
+        self._next_k = int(state.get("next_k", 1))
+        self.rudder_hold_samples = int(state.get("hold_samples", 0))
         self._derive()
         self._update_outputs()
