@@ -5,6 +5,12 @@ step; the state is integrated with classical RK4 on an internal grid of at most
 ``max_internal_step`` seconds, and the steering gear is solved exactly (see
 ``steering_gear.py``), so results depend on the host's communication step only
 through how often the inputs change.
+
+``rudder_hold_interval`` > 0 is the Simulink listing's wiring (docs/paper-choices.md, "The
+two readings"): its Zero-Order Hold (SampleTime 8) sits after Integrator3, the servo, so
+the yaw dynamics see the gear's output sampled at t0 + k * rudder_hold_interval and held
+(``rudder_angle``) while the gear (``servo_angle``) keeps following the order. A host step
+is split at every sample inside it, so the result does not depend on the host step.
 """
 from __future__ import annotations
 
