@@ -48,6 +48,7 @@ FMUS = (
     FmuSpec("Disturbances", "disturbances_fmu.py", COMMON + ("scipy>=1.10",)),
     FmuSpec("NfadAutopilot", "nfad_autopilot_fmu.py",
             COMMON + ("scipy>=1.10", "networkx>=3.0", "scikit-fuzzy==0.5.0")),
+    FmuSpec("ShipManeuvering", "ship_maneuvering_fmu.py", COMMON),
 )
 
 

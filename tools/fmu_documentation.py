@@ -21,6 +21,9 @@ MODULES = {
     "NfadAutopilot": ("components.models.autopilot", "NfadAutopilot",
                       ["components.models.autopilot", "components.models.fuzzy_gains",
                        "components.models.fuzzy_tables", "components.models.pid_design"]),
+    "ShipManeuvering": ("components.models.maneuvering", "ShipManeuvering",
+                        ["components.models.maneuvering", "components.models.maneuvering_coefficients",
+                         "components.models.steering_gear", "components.models.clarke"]),
 }
 
 STYLE = ("body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}"
