@@ -37,7 +37,8 @@ ShipPlant), velocities through the water:
 
 Calibration: two factors were fitted to the starboard turning trial (Table 3.2) by
 least squares (``maneuvering_calibration.py``, docs/maneuvering.md):
-``yaw_damping_factor`` multiplies the linear yaw-damping derivative N'_r, and
+``yaw_damping_factor`` multiplies Kijima's nonlinear yaw damping N'_r|r| (the linear
+derivatives, and so the straight-course stability, stay Clarke's), and
 ``rudder_lift_factor`` multiplies the rudder normal force F_N. Everything else comes
 from the particulars or from YY2015's reference values. Table 3.2's "Turning Circle
 Diameter" 633.36 m has two readings, hence two fits (``calibration``): the table's
@@ -67,8 +68,8 @@ _PRESET = {"ballast": clarke.YUPENG_BALLAST, "full_load": clarke.YUPENG_FULL_LOA
 # Fitted to the starboard turning trial, Table 3.2 (maneuvering_calibration.py), per
 # reading of its "Turning Circle Diameter"; "none" = nothing fitted.
 FITTED = {
-    "steady_diameter": dict(yaw_damping_factor=0.4993, rudder_lift_factor=0.7264),
-    "tactical_diameter": dict(yaw_damping_factor=0.9602, rudder_lift_factor=1.2153),
+    "steady_diameter": dict(yaw_damping_factor=0.4387, rudder_lift_factor=0.6308),
+    "tactical_diameter": dict(yaw_damping_factor=0.3186, rudder_lift_factor=0.6113),
     "none": dict(yaw_damping_factor=1.0, rudder_lift_factor=1.0),
 }
 CALIBRATIONS = tuple(FITTED)
@@ -100,8 +101,9 @@ VARIABLES = [
     dict(name="resistance_coefficient", kind="parameter", unit="1", start=-1.0, variability="fixed",
          description="R'_0 = R_0 / (0.5 rho L d U^2); negative = ITTC-1957 friction with form factor "
                      "1.2 and C_A = 0.0004 on Mumford's wetted surface"),
-    dict(name="propeller_diameter", kind="parameter", unit="m", start=5.6, variability="fixed", min=0.01,
-         description="Propeller diameter D_P (estimate for the Yupeng; the paper gives none)"),
+    dict(name="propeller_diameter", kind="parameter", unit="m", start=-1.0, variability="fixed",
+         description="Propeller diameter D_P; negative = 5.6 m x L / 189 m (an estimate for the Yupeng: "
+                     "the paper gives none)"),
     dict(name="rudder_aspect_ratio", kind="parameter", unit="1", start=1.5, variability="fixed", min=0.1,
          description="Rudder aspect ratio Lambda = H_R^2 / A_R (estimate); A_R is Table 3.1's"),
     dict(name="calibration", kind="parameter", type="string", start="steady_diameter", variability="fixed",
@@ -111,8 +113,8 @@ VARIABLES = [
                      "label); 'tactical_diameter' = read as the tactical diameter (the text's 3.35 L); "
                      "'none' = both factors 1 (nothing fitted)"),
     dict(name="yaw_damping_factor", kind="parameter", unit="1", start=-1.0, variability="fixed", max=20.0,
-         description="Factor on Clarke's N'_r; negative = the value of the chosen calibration "
-                     "(docs/maneuvering.md)"),
+         description="Factor on Kijima's nonlinear yaw damping N'_r|r|; negative = the value of the "
+                     "chosen calibration (docs/maneuvering.md)"),
     dict(name="rudder_lift_factor", kind="parameter", unit="1", start=-1.0, variability="fixed", max=20.0,
          description="Factor on the rudder normal force F_N; negative = the value of the chosen calibration"),
     # steering gear (as ShipPlant)
@@ -250,9 +252,10 @@ class ShipManeuvering:
             raise ParameterError("servo_time_constant", self.servo_time_constant, "must be >= 0")
         if self.max_internal_step <= 0.0 or self.max_internal_step > 1.0:
             raise ParameterError("max_internal_step", self.max_internal_step, "must be > 0 and <= 1 s")
-        if self.propeller_diameter >= self.particulars().draft * 1.5:
+        if 0.0 <= self.propeller_diameter < 0.01 or self.propeller_diameter >= self.particulars().draft * 1.5:
             raise ParameterError("propeller_diameter", self.propeller_diameter,
-                                 f"must be smaller than 1.5 drafts ({1.5 * self.particulars().draft:.3g} m)")
+                                 f"must be >= 0.01 m and smaller than 1.5 drafts "
+                                 f"({1.5 * self.particulars().draft:.3g} m), or negative for the estimate")
         self._derive()
 
     def _derive(self) -> None:
@@ -263,7 +266,7 @@ class ShipManeuvering:
         rho = mc.RHO
         q = 0.5 * rho * L * d  # force scale without U^2
         m = h.m * q * L
-        D = float(self.propeller_diameter)
+        D = float(self.propeller_diameter) if self.propeller_diameter > 0.0 else 5.6 * L / 189.0
         A_R = p.rudder_area
         lam = float(self.rudder_aspect_ratio)
         H_R = math.sqrt(lam * A_R)
@@ -277,7 +280,7 @@ class ShipManeuvering:
             eta=min(1.0, D / H_R), n=n, thrust=thrust,
             m_x=h.m_x * q * L, m_y=h.m_y * q * L, J_z=h.J_z * q * L ** 3,
             Izz=h.I_zG * q * L ** 3, x_G=h.x_G * L, Y_rdot=h.Y_rdot * q * L * L, N_vdot=h.N_vdot * q * L * L,
-            h=h, N_r=h.N_r * self.factor("yaw_damping_factor"), lift=self.factor("rudder_lift_factor"))
+            h=h, N_rar=h.N_rar * self.factor("yaw_damping_factor"), lift=self.factor("rudder_lift_factor"))
         a = m + M["m_y"]
         b = m * M["x_G"] - M["Y_rdot"]
         c = m * M["x_G"] - M["N_vdot"]
@@ -296,21 +299,23 @@ class ShipManeuvering:
         return FITTED[self.calibration][name] if value < 0.0 else value
 
     def _linear_nomoto(self) -> tuple[float, float]:
-        """K and T (eq. 21) of the (v, r) dynamics linearised numerically at the approach."""
+        """K and T (eq. 21) of the (v, r) dynamics linearised at the approach: central
+        differences (gamma_R, C2 switch with the sign of the drift: the two sides average)."""
         U0 = self._derived["U0"]
-        eps_v, eps_r, eps_d = 1e-4, 1e-6, 1e-4
 
         def f(v, r, dl):
-            du, dv, dr, *_ = self._derivatives((U0, v, r, 0.0, 0.0, 0.0), dl, (0.0,) * 7)
+            du, dv, dr, *_ = self._derivatives((U0, v, r, 0.0, 0.0, 0.0), dl, (0.0,) * 5)
             return dv, dr
 
-        f0 = f(0.0, 0.0, 0.0)
-        fv = [(x - y) / eps_v for x, y in zip(f(eps_v, 0.0, 0.0), f0)]
-        fr = [(x - y) / eps_r for x, y in zip(f(0.0, eps_r, 0.0), f0)]
-        fd = [(x - y) / eps_d for x, y in zip(f(0.0, 0.0, eps_d), f0)]
-        a11, a21 = fv
-        a12, a22 = fr
-        b11, b21 = fd
+        def slope(e, k):
+            x = [0.0, 0.0, 0.0]
+            x[k] = e
+            plus = f(*x)
+            x[k] = -e
+            minus = f(*x)
+            return [(a - b) / (2.0 * e) for a, b in zip(plus, minus)]
+
+        (a11, a21), (a12, a22), (b11, b21) = slope(1e-4, 0), slope(1e-6, 1), slope(1e-4, 2)
         det = a11 * a22 - a12 * a21
         zero = b11 * a21 - b21 * a11
         if det == 0.0 or zero == 0.0:
@@ -340,7 +345,7 @@ class ShipManeuvering:
                         + h.X_vvvv * vp ** 4)
         Y_H = q * U2 * (h.Y_v * vp + h.Y_r * rp + h.Y_vav * vp * abs(vp) + h.Y_rar * rp * abs(rp)
                         + h.Y_vvr * vp * vp * rp + h.Y_vrr * vp * rp * rp)
-        N_H = q * L * U2 * (h.N_v * vp + M["N_r"] * rp + h.N_rar * rp * abs(rp)
+        N_H = q * L * U2 * (h.N_v * vp + h.N_r * rp + M["N_rar"] * rp * abs(rp)
                             + h.N_vvr * vp * vp * rp + h.N_vrr * vp * rp * rp)
         # propeller (YY2015 eq. 9-13)
         beta_P = beta - K["x_P"] * rp

@@ -1,10 +1,14 @@
 """Fit of the MMG ship's two free factors to the starboard turning trial (Table 3.2).
 
-What is fitted: ``yaw_damping_factor`` (on Clarke's N'_r) and ``rudder_lift_factor``
-(on the rudder normal force F_N), the two coefficients the turning circle is most
-sensitive to and the two least certain for this ship (Clarke's N'_r is a regression
-over models without the ballast trim of the trial; the rudder's inflow and aspect ratio
-are estimates). How: scipy's ``least_squares`` on the logarithms of the two factors,
+What is fitted: ``yaw_damping_factor`` (on Kijima's nonlinear yaw damping N'_r|r|)
+and ``rudder_lift_factor`` (on the rudder normal force F_N): the two coefficients that
+set the steady turn and the least certain for this ship (Kijima's regression is over
+even-keel hulls, the trial had 3.6 m trim by the stern; the rudder's inflow, aspect
+ratio and the interaction coefficients are estimates or KVLCC2 values). The linear
+derivatives are not fitted, so the straight-course stability stays Clarke's: a fit of
+the linear N'_r instead was tried and made the ship directionally unstable (factor
+0.50, real eigenvalue +0.0026 1/s), which a ballast trial with stern trim does not
+support. How: scipy's ``least_squares`` on the logarithms of the two factors,
 minimising the relative errors of the seven starboard trial numbers of Table 3.2 that
 the brief names (advance, transfer, tactical diameter, times to 90/180/270/360 deg),
 equally weighted. The port trial (2.90 L) and the speeds are not used: they are the
