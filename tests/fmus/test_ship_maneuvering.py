@@ -201,3 +201,43 @@ def test_documentation_lists_every_variable_and_cites_the_equations(path):
     missing = [v.name for v in md.modelVariables if f"<code>{v.name}</code>" not in page]
     assert not missing, missing
     assert "Yasukawa" in page and "Kijima" in page and "eq. 9" in page
+
+
+# ----------------------------------------------------------------------------- in the master
+def _study(name, path, tmp_path):
+    import csv
+    from pathlib import Path
+
+    from cosim import cli
+
+    scenarios = Path(__file__).resolve().parents[2] / "scenarios"
+    out = tmp_path / name
+    assert cli.main(["run", str(scenarios / f"{name}.toml"), "--fmus", str(path.parent), "--out", str(out),
+                     "-q", "--no-plots"]) == 0
+    with open(out / f"{name}.table.csv", newline="") as f:
+        return {row["case"]: row for row in csv.DictReader(f)}
+
+
+def test_turning_circle_mmg_scenario_gives_the_models_turning_circle(path, tmp_path):
+    rows = _study("turning_circle_mmg", path, tmp_path)
+    star, port = rows["starboard"], rows["port"]
+    assert float(star["steady_turning_diameter_m"]) == pytest.approx(633.36, rel=0.02)  # 628.3 m
+    assert float(star["advance_m"]) == pytest.approx(686.48, rel=0.10)  # 744.4 m
+    assert float(star["time_to_180deg_s"]) == pytest.approx(228.0, rel=0.05)  # 235.8 s
+    assert float(port["tactical_diameter_L"]) < 5.0 and float(port["advance_L"]) < 4.5  # IMO
+
+
+def test_zigzag_mmg_scenario_meets_the_imo_overshoot_limits(path, tmp_path):
+    rows = _study("zigzag_mmg", path, tmp_path)
+    LV = 189.0 / (17.26 * KNOT)
+    assert 0.0 < float(rows["10/10"]["first_overshoot_deg"]) < 5.0 + 0.5 * LV  # 3.1 deg
+    assert float(rows["10/10"]["second_overshoot_deg"]) < 17.5 + 0.75 * LV  # 6.7 deg
+    assert float(rows["10/10"]["first_overshoot_deg"]) < float(rows["20/20"]["first_overshoot_deg"]) < 25.0
+
+
+def test_the_nfad_autopilot_steers_the_mmg_ship_through_the_course_change(path, tmp_path):
+    rows = _study("steering_step_mmg", path, tmp_path)
+    six, eight = rows["6 s"], rows["8 s"]
+    assert float(six["steering_operations"]) == 167 and float(eight["steering_operations"]) == 126
+    assert float(eight["J_deg2"]) < float(six["J_deg2"])  # seed 23341: 5336 vs 6997 deg^2
+    assert float(eight["overshoot_deg"]) < 3.0  # 2.0 deg
