@@ -56,6 +56,7 @@ import math
 
 from . import clarke
 from . import maneuvering_coefficients as mc
+from . import ship
 from .errors import ParameterError
 from .steering_gear import rudder_after, rudder_rate
 
@@ -75,6 +76,13 @@ FITTED = {
 CALIBRATIONS = tuple(FITTED)
 
 _K = mc.KVLCC2
+
+
+def _shipplant(*names) -> list[dict]:
+    """ShipPlant's entries for the variables both ships share (same name, unit, meaning)."""
+    table = {v["name"]: v for v in ship.VARIABLES}
+    return [dict(table[name]) for name in names]
+
 
 VARIABLES = [
     dict(name="loading_condition", kind="parameter", type="string", start="ballast", variability="fixed",
@@ -117,31 +125,14 @@ VARIABLES = [
                      "chosen calibration (docs/maneuvering.md)"),
     dict(name="rudder_lift_factor", kind="parameter", unit="1", start=-1.0, variability="fixed", max=20.0,
          description="Factor on the rudder normal force F_N; negative = the value of the chosen calibration"),
-    # steering gear (as ShipPlant)
-    dict(name="rudder_limit", kind="parameter", unit="rad", start=35.0 * DEG,
-         description="Rudder angle limit (text 3.2.1: 35 deg)"),
-    dict(name="rudder_rate_limit", kind="parameter", unit="rad/s", start=5.0 * DEG,
-         description="Rudder rate limit of the steering gear (5 deg/s)"),
-    dict(name="servo_time_constant", kind="parameter", unit="s", start=1.0,
-         description="Steering gear time constant: 1 s = listing's servo sat(delta_c - delta); "
-                     "0 = ideal rate limiter"),
-    # initial state
-    dict(name="initial_heading", kind="parameter", unit="rad", start=0.0, variability="fixed",
-         description="Heading at the start time (clockwise from north)"),
-    dict(name="initial_north", kind="parameter", unit="m", start=0.0, variability="fixed",
-         description="North position at the start time"),
-    dict(name="initial_east", kind="parameter", unit="m", start=0.0, variability="fixed",
-         description="East position at the start time"),
-    dict(name="max_internal_step", kind="parameter", unit="s", start=0.05, variability="fixed",
-         description="Largest internal integration step (RK4); host steps are split into equal parts"),
+    # steering gear, initial state and integration: ShipPlant's
+    *_shipplant("rudder_limit", "rudder_rate_limit", "servo_time_constant", "initial_heading",
+                "initial_north", "initial_east", "max_internal_step"),
     # inputs
-    dict(name="rudder_order", kind="input", unit="rad", start=0.0,
-         description="Rudder order from the autopilot (limited to +-rudder_limit)"),
+    *_shipplant("rudder_order", "heading_disturbance"),
     dict(name="disturbance_rudder", kind="input", unit="rad", start=0.0,
          description="Equivalent disturbance rudder angle (Disturbances' disturbance_rudder), added to the "
                      "rudder angle the flow sees; leave 0 when the loads below are connected"),
-    dict(name="heading_disturbance", kind="input", unit="rad", start=0.0,
-         description="Wave-induced heading disturbance added to the measured heading (chapter 5)"),
     dict(name="wind_force_x", kind="input", unit="N", start=0.0,
          description="Wind surge force, forward positive (Disturbances' wind_force_x)"),
     dict(name="wind_force_y", kind="input", unit="N", start=0.0,
@@ -156,11 +147,8 @@ VARIABLES = [
     dict(name="current_velocity_east", kind="input", unit="m/s", start=0.0,
          description="Current velocity, east component"),
     # outputs
-    dict(name="heading", kind="output", unit="rad", start=0.0,
-         description="True heading psi, clockwise from north, continuous (not wrapped)"),
-    dict(name="heading_measured", kind="output", unit="rad", start=0.0,
-         description="Measured heading = heading + heading_disturbance (what the compass reads)"),
-    dict(name="yaw_rate", kind="output", unit="rad/s", start=0.0, description="Yaw rate r"),
+    *_shipplant("heading", "heading_measured", "yaw_rate", "rudder_angle", "rudder_rate", "position_north",
+                "position_east"),
     dict(name="surge_speed", kind="output", unit="m/s", start=0.0,
          description="Surge velocity u through the water (at midship)"),
     dict(name="sway_velocity", kind="output", unit="m/s", start=0.0,
@@ -169,17 +157,11 @@ VARIABLES = [
          description="Speed through the water U = sqrt(u^2 + v^2)"),
     dict(name="drift_angle", kind="output", unit="rad", start=0.0,
          description="Drift angle beta = atan2(-v, u) at midship"),
-    dict(name="rudder_angle", kind="output", unit="rad", start=0.0,
-         description="Actual rudder angle after the steering gear"),
-    dict(name="rudder_rate", kind="output", unit="rad/s", start=0.0,
-         description="Actual rudder rate of the steering gear"),
     dict(name="propeller_speed", kind="output", unit="1/s", start=0.0,
          description="Propeller revolutions n (rev/s)"),
     dict(name="thrust", kind="output", unit="N", start=0.0, description="Effective thrust X_P"),
     dict(name="rudder_normal_force", kind="output", unit="N", start=0.0,
          description="Rudder normal force F_N"),
-    dict(name="position_north", kind="output", unit="m", start=0.0, description="North position"),
-    dict(name="position_east", kind="output", unit="m", start=0.0, description="East position"),
     dict(name="service_speed", kind="calculated", unit="m/s", start=17.26 * KNOT, variability="tunable",
          description="Approach speed in use"),
     dict(name="nomoto_K", kind="calculated", unit="1/s", start=0.0, variability="tunable",
