@@ -170,7 +170,9 @@ VARIABLES = [
          description="Nomoto T of the linearised model (eq. 21 applied to it)"),
 ]
 
-DIRECT_FEEDTHROUGH = {"heading_measured": ["heading_disturbance"], "rudder_rate": ["rudder_order"]}
+# Outputs that depend directly on inputs (FMI ModelStructure; fmi-pitfalls item 25).
+DIRECT_FEEDTHROUGH = {"heading_measured": ["heading_disturbance"], "rudder_rate": ["rudder_order"],
+                      "rudder_normal_force": ["disturbance_rudder"]}
 
 
 class ShipManeuvering:

@@ -9,6 +9,7 @@ import fmpy
 import pytest
 from fmpy.validation import validate_fmu
 
+from tests.chost.test_c_host import host, run_host, vr  # noqa: F401 - host is a fixture
 from tests.fmus.host import Instance, capture_logs, messages, restore_logs, status_of
 from tests.fmus.test_step_independence import largest_differences
 
@@ -241,3 +242,23 @@ def test_the_nfad_autopilot_steers_the_mmg_ship_through_the_course_change(path, 
     assert float(six["steering_operations"]) == 167 and float(eight["steering_operations"]) == 126
     assert float(eight["J_deg2"]) < float(six["J_deg2"])  # seed 23341: 5336 vs 6997 deg^2
     assert float(eight["overshoot_deg"]) < 3.0  # 2.0 deg
+
+
+def test_the_mmg_ship_in_a_c_host_matches_fmpy(host, path, tmp_path):  # noqa: F811
+    run = run_host(host, path, tmp_path, vr(path, "rudder_order"), 20 * DEG, vr(path, "heading"))
+    assert run.returncode == 0, run.stderr
+    values = [tuple(map(float, line.split())) for line in run.stdout.split("\n")
+              if line and not line.startswith("status")]
+    assert len(values) == 100 and values[-1][0] == pytest.approx(10.0)
+    reference = fmpy.simulate_fmu(str(path), stop_time=10.0, output_interval=0.1,
+                                  start_values={"rudder_order": 20 * DEG}, output=["heading"])
+    assert values[-1][1] == pytest.approx(float(reference["heading"][-1]), abs=1e-12)
+    assert values[-1][1] > 0.0
+    assert "status_of_bad_input 3" in run.stdout and "refused rudder_order" in run.stderr
+
+
+def test_rudder_normal_force_is_declared_to_depend_on_the_disturbance_rudder(path):
+    md = fmpy.read_model_description(str(path))
+    outputs = {u.variable.name: u for u in md.outputs}
+    assert [d.name for d in outputs["rudder_normal_force"].dependencies] == ["disturbance_rudder"]
+    assert outputs["heading"].dependencies == []
