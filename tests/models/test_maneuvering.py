@@ -232,6 +232,12 @@ def test_imo_turning_criteria_are_met(starboard, port):
         assert side["tactical_diameter_L"] < 5.0 and side["advance_L"] < 4.5
 
 
+def test_in_full_load_the_model_misses_the_imo_tactical_diameter():
+    """A prediction with the ballast factors (no full-load trial): 5.34 L > 5 L."""
+    full = cal.turning_trial(35.0, loading_condition="full_load")
+    assert 5.2 < full["tactical_diameter_L"] < 5.5 and full["advance_L"] < 4.5  # 4.49 L
+
+
 def test_imo_zigzag_criteria_are_met():
     LV = L / (17.26 * KNOT)  # 21.3 s
     z10, z20 = run_zigzag(10.0), run_zigzag(20.0)
