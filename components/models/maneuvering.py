@@ -36,7 +36,7 @@ ShipPlant), velocities through the water:
   current *forces* are not inputs here (they would count the current twice).
 
 Calibration: two factors were fitted to the starboard turning trial (Table 3.2) by
-least squares (``maneuvering_calibration.py``, docs/maneuvering.md):
+least squares (``tools/maneuvering_calibration.py``, docs/maneuvering.md):
 ``yaw_damping_factor`` multiplies Kijima's nonlinear yaw damping N'_r|r| (the linear
 derivatives, and so the straight-course stability, stay Clarke's), and
 ``rudder_lift_factor`` multiplies the rudder normal force F_N. Everything else comes
@@ -66,7 +66,7 @@ LOADING_CONDITIONS = ("ballast", "full_load")
 PROPULSION = ("fixed_rpm", "fixed_thrust")
 _PRESET = {"ballast": clarke.YUPENG_BALLAST, "full_load": clarke.YUPENG_FULL_LOAD}
 
-# Fitted to the starboard turning trial, Table 3.2 (maneuvering_calibration.py), per
+# Fitted to the starboard turning trial, Table 3.2 (tools/maneuvering_calibration.py), per
 # reading of its "Turning Circle Diameter"; "none" = nothing fitted.
 FITTED = {
     "steady_diameter": dict(yaw_damping_factor=0.4387, rudder_lift_factor=0.6308),

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from components.models import clarke
-from components.models import maneuvering_calibration as cal
+from tools import maneuvering_calibration as cal
 from components.models import maneuvering_coefficients as mc
 from components.models.errors import ParameterError
 from components.models.maneuvering import DEG, FITTED, KNOT, ShipManeuvering
-from cosim.metrics import zigzag
+from cosim.analysis.metrics import zigzag
 
 L = 189.0
 
@@ -212,7 +212,7 @@ def test_fixed_rpm_loses_less_speed_in_the_turn_than_fixed_thrust(starboard):
 def test_the_stored_factors_are_the_least_squares_fit_to_the_starboard_trial():
     """At the stored factors the gradient of the cost (J^T r, by central differences in
     the log factors) is under 2 % of its size 10 % away (one factor up, one down): a minimum, not a guess.
-    ``python -m components.models.maneuvering_calibration`` repeats the whole fit."""
+    ``python -m tools.maneuvering_calibration`` repeats the whole fit."""
     stored = FITTED["steady_diameter"]
     x0 = np.log([stored["yaw_damping_factor"], stored["rudder_lift_factor"]])
 

@@ -14,19 +14,17 @@ the brief names (advance, transfer, tactical diameter, times to 90/180/270/360 d
 equally weighted. The port trial (2.90 L) and the speeds are not used: they are the
 independent checks.
 
-Run ``python -m components.models.maneuvering_calibration`` to repeat the fit (about
+Run ``python -m tools.maneuvering_calibration`` to repeat the fit (about
 a minute); it prints the factors to copy into ``maneuvering.FITTED``.
 
-The turning-circle metrics are ``cosim.metrics.turning_circle``'s (ITTC / IMO
-definitions), imported only when a trial is run: this module is a tool, no FMU uses it.
+The turning-circle metrics are ``cosim.analysis.metrics.turning_circle``'s (ITTC / IMO
+definitions), imported only when a trial is run: this is a tool (tools/), no FMU bundles it.
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .maneuvering import DEG, ShipManeuvering
+from components.models.maneuvering import DEG, ShipManeuvering
 
 # Table 3.2 (trial, ballast, 35 deg starboard)
 TRIAL = dict(advance_m=686.48, transfer_m=398.36, tactical_diameter_m=633.36,
@@ -50,7 +48,7 @@ def turning_trial(rudder_deg: float = 35.0, execute_time: float = 10.0, stop_tim
             ship.rudder_order = rudder_deg * DEG
         ship.advance(t, step)
         rows.append(((k + 1) * step, ship.heading, ship.position_north, ship.position_east, ship.speed))
-    from cosim.metrics import turning_circle  # a tool: the FMUs never import this module
+    from cosim.analysis.metrics import turning_circle  # imported when a trial is run
 
     T, psi, N, E, U = (np.array(c) for c in zip(*rows))
     return turning_circle(T, psi, N, E, ship.length, execute_time, angles_deg=(90.0, 180.0, 270.0, 360.0, 540.0))
