@@ -7,7 +7,11 @@ Layout of a shimmed FMU (``<id>`` = CoSimulation modelIdentifier)::
 
     binaries/linux64/<id>.so                 <- the shim (status_shim.c)
     binaries/linux64/pythonfmu-export.so     <- pythonfmu's original binary
+    binaries/linux64/guid.txt                <- the GUID the binary belongs to
     binaries/linux64/libpython.txt           <- optional, see install_shim()
+    binaries/win64/<id>.dll                  <- the shim, cross-compiled (mingw-w64)
+    binaries/win64/pythonfmu-export.dll      <- pythonfmu's original DLL
+    binaries/win64/guid.txt
 """
 from __future__ import annotations
 
@@ -23,6 +27,9 @@ from typing import Optional, Union
 SHIM_SOURCE = Path(__file__).resolve().with_name("status_shim.c")
 INNER_NAME = "pythonfmu-export.so"
 PLATFORM_DIR = "binaries/linux64"
+WIN_INNER_NAME = "pythonfmu-export.dll"
+WIN_PLATFORM_DIR = "binaries/win64"
+MINGW_CC = "x86_64-w64-mingw32-gcc"
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -43,11 +50,18 @@ def compile_shim(out_path: PathLike, cc: Optional[str] = None) -> Path:
     out = Path(out_path).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     compiler = cc or os.environ.get("CC") or "gcc"
+    # -z nodelete: the shim's globals (inner handle, instance count) must survive a
+    # host that dlcloses and reloads the binary between instantiations (ecos does;
+    # with the globals reset its second fmi2FreeInstance segfaulted, issue 10)
     cmd = [
         compiler, "-shared", "-fPIC", "-O2", "-Wall", "-Wextra",
-        "-fvisibility=hidden", "-o", str(out), str(SHIM_SOURCE),
+        "-fvisibility=hidden", "-Wl,-z,nodelete", "-o", str(out), str(SHIM_SOURCE),
         "-ldl", "-lpthread",
     ]
+    return _run_compiler(cmd, out)
+
+
+def _run_compiler(cmd: list[str], out: Path) -> Path:
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 or proc.stderr.strip():
         raise RuntimeError(
@@ -55,6 +69,23 @@ def compile_shim(out_path: PathLike, cc: Optional[str] = None) -> Path:
             f"{proc.stdout}{proc.stderr}"
         )
     return out
+
+
+def compile_shim_win64(out_path: PathLike, cc: Optional[str] = None) -> Optional[Path]:
+    """Cross-compile the shim for win64 with mingw-w64 (Debian: gcc-mingw-w64-x86-64).
+
+    Returns the DLL's path, or None when no mingw-w64 compiler is installed.
+    ``-static-libgcc``: the DLL needs only KERNEL32.dll and msvcrt.dll, which every
+    Windows has. Raises RuntimeError if the compiler fails or warns.
+    """
+    compiler = cc or shutil.which(MINGW_CC)
+    if compiler is None:
+        return None
+    out = Path(out_path).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cmd = [compiler, "-shared", "-O2", "-Wall", "-Wextra", "-static-libgcc",
+           "-o", str(out), str(SHIM_SOURCE)]
+    return _run_compiler(cmd, out)
 
 
 def _model_identifier(model_description: bytes) -> str:
@@ -69,6 +100,7 @@ def install_shim(
     fmu_path: PathLike,
     shim_so_path: PathLike,
     libpython: Optional[str] = None,
+    shim_dll_path: Optional[PathLike] = None,
 ) -> str:
     """Install the compiled shim into a pythonfmu FMU, rewriting it in place.
 
@@ -83,24 +115,31 @@ def install_shim(
         libpython: Optional libpython file name or path written to
             ``binaries/linux64/libpython.txt``; the shim dlopens it (globally)
             when the host process has no Python interpreter loaded.
+        shim_dll_path: The win64 DLL from :func:`compile_shim_win64`; installed the
+            same way into ``binaries/win64`` (pythonfmu's DLL becomes
+            ``pythonfmu-export.dll``). None leaves binaries/win64 as it is.
 
     Returns:
         The FMU's modelIdentifier.
     """
     fmu = Path(fmu_path)
-    shim_bytes = Path(shim_so_path).read_bytes()
+    platforms = [(PLATFORM_DIR, ".so", INNER_NAME, Path(shim_so_path).read_bytes())]
+    if shim_dll_path is not None:
+        platforms.append((WIN_PLATFORM_DIR, ".dll", WIN_INNER_NAME, Path(shim_dll_path).read_bytes()))
     with zipfile.ZipFile(fmu) as zin:
         infos = zin.infolist()
         names = {i.filename for i in infos}
         model_id = _model_identifier(zin.read("modelDescription.xml"))
-        own_name = f"{PLATFORM_DIR}/{model_id}.so"
-        inner_name = f"{PLATFORM_DIR}/{INNER_NAME}"
-        lp_name = f"{PLATFORM_DIR}/libpython.txt"
-        guid_name = f"{PLATFORM_DIR}/guid.txt"
         guid = ET.fromstring(zin.read("modelDescription.xml")).get("guid", "")
-        already = inner_name in names
-        if not already and own_name not in names:
-            raise ValueError(f"{fmu} has no {own_name}")
+        lp_name = f"{PLATFORM_DIR}/libpython.txt"
+        plan = {}  # platform dir -> (own name, inner name, already shimmed, shim bytes)
+        for folder, ext, inner, data in platforms:
+            own_name, inner_name = f"{folder}/{model_id}{ext}", f"{folder}/{inner}"
+            already = inner_name in names
+            if not already and own_name not in names:
+                raise ValueError(f"{fmu} has no {own_name}")
+            plan[folder] = (own_name, inner_name, already, data)
+        replaced = {own for own, _, _, _ in plan.values()} | {f"{f}/guid.txt" for f in plan}
 
         fd, tmp = tempfile.mkstemp(suffix=".fmu", dir=str(fmu.parent))
         os.close(fd)
@@ -108,27 +147,27 @@ def install_shim(
             with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
                 for info in infos:
                     name = info.filename
-                    if name == own_name:
-                        if not already:  # pythonfmu's binary becomes the inner
-                            data = zin.read(info)
+                    if name in replaced:
+                        folder = name.rsplit("/", 1)[0]
+                        own_name, inner_name, already, _ = plan[folder]
+                        if name == own_name and not already:  # pythonfmu's binary becomes the inner
                             new = zipfile.ZipInfo(inner_name, info.date_time)
                             new.external_attr = info.external_attr or (0o755 << 16)
                             new.compress_type = zipfile.ZIP_DEFLATED
-                            zout.writestr(new, data)
+                            zout.writestr(new, zin.read(info))
                         continue
                     if name == lp_name and libpython is not None:
                         continue
-                    if name == guid_name:
-                        continue
                     zout.writestr(info, zin.read(info))
-                shim_info = zipfile.ZipInfo(own_name, (2024, 1, 1, 0, 0, 0))
-                shim_info.external_attr = 0o755 << 16
-                shim_info.compress_type = zipfile.ZIP_DEFLATED
-                zout.writestr(shim_info, shim_bytes)
-                # the GUID this binary belongs to: the shim refuses an instantiation with another
-                guid_info = zipfile.ZipInfo(guid_name, (2024, 1, 1, 0, 0, 0))
-                guid_info.external_attr = 0o644 << 16
-                zout.writestr(guid_info, guid + "\n")
+                for folder, (own_name, _, _, data) in plan.items():
+                    shim_info = zipfile.ZipInfo(own_name, (2024, 1, 1, 0, 0, 0))
+                    shim_info.external_attr = 0o755 << 16
+                    shim_info.compress_type = zipfile.ZIP_DEFLATED
+                    zout.writestr(shim_info, data)
+                    # the GUID this binary belongs to: the shim refuses an instantiation with another
+                    guid_info = zipfile.ZipInfo(f"{folder}/guid.txt", (2024, 1, 1, 0, 0, 0))
+                    guid_info.external_attr = 0o644 << 16
+                    zout.writestr(guid_info, guid + "\n")
                 if libpython is not None:
                     lp_info = zipfile.ZipInfo(lp_name, (2024, 1, 1, 0, 0, 0))
                     lp_info.external_attr = 0o644 << 16

@@ -1,40 +1,73 @@
 /*
- * status_shim.c - FMI 2.0 co-simulation status/logging shim for pythonfmu FMUs.
+ * status_shim.c - FMI 2.0 co-simulation shim for pythonfmu 0.7.0 FMUs.
  *
- * This library is installed as binaries/linux64/<modelIdentifier>.so of a
- * pythonfmu 0.7.0 FMU.  The original pythonfmu binary is renamed to
- * binaries/linux64/pythonfmu-export.so (same directory); the shim loads it with
- * dlopen(RTLD_NOW | RTLD_LOCAL) and forwards every fmi2* call to it, fixing:
+ * This library is installed as binaries/<platform>/<modelIdentifier>.{so,dll} of a
+ * pythonfmu FMU.  pythonfmu's own binary is renamed pythonfmu-export.{so,dll} (same
+ * directory); the shim loads it and forwards every fmi2* call to it, fixing
+ * (see README.md for the measurements behind each item):
  *
  *  1. status mapping: the worst status *logged* during a call (>= fmi2Warning)
- *     raises the status returned by that call, so a Python slave that logs an
- *     fmi2Error makes the call return fmi2Error.
- *  2. logging: the inner is always instantiated with loggingOn = fmi2True and
- *     the shim's own logger; messages are treated as literal text ('%%' is
- *     unescaped to '%'), never as a printf format, and are passed to the host
- *     as ("%s", message).  Messages with status >= fmi2Warning always reach the
- *     host; fmi2OK messages only if the host enabled logging.
- *  3. use-after-free after fmi2Fatal: once the inner returned fmi2Fatal the
- *     instance is "dead": every further call (except fmi2FreeInstance) is
- *     refused with fmi2Error and never reaches the inner.
+ *     raises the status returned by that call.
+ *  2. logging: messages are literal text ('%%' unescaped to '%'), passed to the
+ *     host as ("%s", message); >= fmi2Warning always, fmi2OK only with logging on.
+ *  3. fmi2Fatal: the instance is dead, every later call returns fmi2Error and
+ *     never enters Python; fmi2FreeInstance leaks the inner component.
+ *  4. the interpreter's lifetime is process-wide: the shim initializes Python
+ *     itself (so pythonfmu's per-library PyState never owns it) and nobody
+ *     finalizes it, not even at exit; the shim is linked -z nodelete.
+ *  5. Python is found without environment variables (find_python below).
+ *  6. argument checks pythonfmu lacks: resource location URIs (RFC 8089), NULL
+ *     name/location, non-UTF-8 strings, NULL arrays, unknown or stale FMU states,
+ *     serialized states that this FMU did not write.
  *
- * Build:
- *   gcc -shared -fPIC -O2 -Wall -Wextra -fvisibility=hidden \
+ * Build (linux64):
+ *   gcc -shared -fPIC -O2 -Wall -Wextra -fvisibility=hidden -Wl,-z,nodelete \
  *       -o <modelIdentifier>.so status_shim.c -ldl -lpthread
+ * Build (win64, Debian mingw-w64):
+ *   x86_64-w64-mingw32-gcc -shared -O2 -Wall -Wextra -static-libgcc \
+ *       -o <modelIdentifier>.dll status_shim.c
  *
- * Only the fmi2* functions are exported (visibility "default"); everything
- * else is hidden so nothing of the shim interposes on the inner library.
+ * Only the fmi2* functions are exported; everything else is static/hidden so
+ * nothing of the shim interposes on the inner library.
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include <dlfcn.h>
-#include <pthread.h>
+#ifdef _WIN32
+#define __USE_MINGW_ANSI_STDIO 1 /* C99 printf (%zu) in mingw-w64 */
+#define SHIM_PRINTF(a, b) __attribute__((format(gnu_printf, a, b)))
+#else
+#define SHIM_PRINTF(a, b) __attribute__((format(printf, a, b)))
+#endif
+/* every path goes through snprintf into a bounded buffer: a longer path is
+ * cut and then not found, which is reported; gcc's truncation warning is moot */
+#pragma GCC diagnostic ignored "-Wformat-truncation"
+#define SHIM_UNUSED __attribute__((unused))
+#include <ctype.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+
+#ifdef _WIN32
+#include <windows.h>
+#define strncasecmp _strnicmp
+#define SHIM_EXPORT __declspec(dllexport)
+#define SHIM_INNER_NAME "pythonfmu-export.dll"
+#define SHIM_PLATFORM "win64"
+#else
+#include <dlfcn.h>
+#include <pthread.h>
+#include <sys/file.h>
+#include <fcntl.h>
+#include <unistd.h>
+#define SHIM_EXPORT __attribute__((visibility("default")))
+#define SHIM_INNER_NAME "pythonfmu-export.so"
+#define SHIM_PLATFORM "linux64"
+#endif
 
 /* ------------------------------------------------------------------------- */
 /* Minimal FMI 2.0 type definitions (ABI compatible with fmi2TypesPlatform.h  */
@@ -54,17 +87,8 @@ typedef char fmi2Byte;
 #define fmi2True 1
 #define fmi2False 0
 
-typedef enum {
-    fmi2OK,
-    fmi2Warning,
-    fmi2Discard,
-    fmi2Error,
-    fmi2Fatal,
-    fmi2Pending
-} fmi2Status;
-
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
 typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-
 typedef enum {
     fmi2DoStepStatus,
     fmi2PendingStatus,
@@ -72,8 +96,8 @@ typedef enum {
     fmi2Terminated
 } fmi2StatusKind;
 
-typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String,
-                                   fmi2Status, fmi2String, fmi2String, ...);
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status,
+                                   fmi2String, fmi2String, ...);
 typedef void *(*fmi2CallbackAllocateMemory)(size_t, size_t);
 typedef void (*fmi2CallbackFreeMemory)(void *);
 typedef void (*fmi2StepFinished)(fmi2ComponentEnvironment, fmi2Status);
@@ -86,12 +110,91 @@ typedef struct {
     fmi2ComponentEnvironment componentEnvironment;
 } fmi2CallbackFunctions;
 
-#define SHIM_EXPORT __attribute__((visibility("default")))
-#define SHIM_INNER_NAME "pythonfmu-export.so"
 #define SHIM_LIBPYTHON_ENV "NFAD_FMU_LIBPYTHON"
 #define SHIM_LIBPYTHON_FILE "libpython.txt"
 #define SHIM_DEAD_MSG \
     "instance is dead after an earlier fatal error; no further calls are made into it"
+#define SHIM_NEEDS \
+    "what a host machine needs is in the FMU's resources/README.md (and resources/requirements.json)"
+/* Python versions the FMU can run on: the bundled Python code needs 3.11
+ * (tomllib, typing); pythonfmu's binary uses the stable ABI only (45 Py*
+ * symbols, checked with nm).  Tested: 3.11 (Debian bookworm 3.11.2, pyenv 3.11.7). */
+#define SHIM_PY_MIN_MINOR 11
+#define SHIM_PY_MAX_MINOR 14
+
+/* ------------------------------------------------------------------------- */
+/* Platform layer                                                            */
+/* ------------------------------------------------------------------------- */
+#ifdef _WIN32
+typedef CRITICAL_SECTION shim_mutex;
+static INIT_ONCE g_lock_once = INIT_ONCE_STATIC_INIT;
+static shim_mutex g_lock_cs;
+static BOOL CALLBACK init_lock_cb(PINIT_ONCE o, PVOID p, PVOID *c)
+{
+    (void)o; (void)p; (void)c;
+    InitializeCriticalSection(&g_lock_cs);
+    return TRUE;
+}
+static void lock_global(void)
+{
+    InitOnceExecuteOnce(&g_lock_once, init_lock_cb, NULL, NULL);
+    EnterCriticalSection(&g_lock_cs);
+}
+static void unlock_global(void) { LeaveCriticalSection(&g_lock_cs); }
+static void *lib_open(const char *path)
+{
+    return (void *)LoadLibraryExA(path, NULL, LOAD_WITH_ALTERED_SEARCH_PATH);
+}
+static void *lib_sym(void *lib, const char *name)
+{
+    FARPROC p = GetProcAddress((HMODULE)lib, name);
+    void *q;
+    memcpy(&q, &p, sizeof q);
+    return q;
+}
+static void lib_close(void *lib) { FreeLibrary((HMODULE)lib); }
+static void lib_error(char *out, size_t n)
+{
+    snprintf(out, n, "Windows error %lu", (unsigned long)GetLastError());
+}
+#else
+static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
+static void lock_global(void) { pthread_mutex_lock(&g_lock); }
+static void unlock_global(void) { pthread_mutex_unlock(&g_lock); }
+static void *lib_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *lib_sym(void *lib, const char *name) { return dlsym(lib, name); }
+static void lib_close(void *lib) { dlclose(lib); }
+static void lib_error(char *out, size_t n)
+{
+    const char *e = dlerror();
+    snprintf(out, n, "%s", e ? e : "unknown error");
+}
+#endif
+
+SHIM_UNUSED static int is_file(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+static int is_dir(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+/* append to a bounded text buffer */
+SHIM_UNUSED static void append(char *buf, size_t n, const char *fmt, ...) SHIM_PRINTF(3, 4);
+static void append(char *buf, size_t n, const char *fmt, ...)
+{
+    size_t len = strlen(buf);
+    va_list ap;
+    if (len + 1 >= n)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(buf + len, n - len, fmt, ap);
+    va_end(ap);
+}
 
 /* ------------------------------------------------------------------------- */
 /* Inner library function table                                              */
@@ -137,23 +240,24 @@ typedef struct {
     fmi2Status (*GetStringStatus)(fmi2Component, const fmi2StatusKind, fmi2String *);
 } InnerApi;
 
-/* The only globals: the loaded inner library (handle + resolved functions),
- * its load error text, and how many instances use it; all under g_lock.
+/* Globals of this copy of the shim (each FMU has its own copy), under the
+ * global lock: the loaded inner library, its load error, its user count.
  *
- * The inner is dlclose'd when its last instance is freed. It must not stay
- * loaded until the process exits: its destructor (pythonfmu's
- * finalizePythonInterpreter) would then run after a Python host has
- * finalized its interpreter, and corrupts the heap ("corrupted
- * double-linked list", measured in 3 of 12 fmpy runs). Plain pythonfmu is
- * unloaded by the host's dlclose at fmi2FreeInstance; this keeps that
- * timing. After an instance died (fmi2Fatal) the inner is never unloaded. */
-static pthread_mutex_t g_lock = PTHREAD_MUTEX_INITIALIZER;
+ * The shim is linked -Wl,-z,nodelete (Windows: pinned), so these survive a host
+ * that dlcloses and reloads the binary between two instantiations: ecos does,
+ * and with the globals reset the second fmi2FreeInstance segfaulted (issue 10).
+ *
+ * The inner is unloaded when its last instance is freed: if it stayed loaded,
+ * its static destructors ran at process exit after a Python host had
+ * finalized its interpreter and corrupted the heap ("corrupted double-linked
+ * list" in 4 of 10 fmpy CLI runs, 0 of 22 with the unload).  After an
+ * instance died (fmi2Fatal) the inner stays loaded for good. */
 static void *g_inner_handle = NULL;
 static InnerApi g_inner;
 static int g_inner_ok = 0;
 static int g_live_instances = 0;
 static int g_keep_loaded = 0;
-static char g_load_error[4096];
+static char g_load_error[8192];
 
 /* ------------------------------------------------------------------------- */
 /* Per-instance state                                                        */
@@ -168,6 +272,9 @@ typedef struct {
     int dead;                     /* no more calls into the inner             */
     int inner_fatal;              /* inner returned fmi2Fatal: never free it  */
     char *name;                   /* instance name                            */
+    uint64_t guid_hash;           /* tags serialized states of this FMU       */
+    fmi2FMUstate *states;         /* FMU states handed out and not yet freed  */
+    size_t n_states, cap_states;
 } ShimInstance;
 
 static const char *status_category(fmi2Status s)
@@ -196,7 +303,7 @@ static void host_log(const fmi2CallbackFunctions *host, fmi2String instanceName,
 
 /* A message generated by the shim itself (always reported if >= warning). */
 static void shim_log(ShimInstance *s, fmi2Status status, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
+    SHIM_PRINTF(3, 4);
 static void shim_log(ShimInstance *s, fmi2Status status, const char *fmt, ...)
 {
     char buf[1536];
@@ -207,6 +314,19 @@ static void shim_log(ShimInstance *s, fmi2Status status, const char *fmt, ...)
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
     host_log(&s->host, s->name, status, NULL, buf);
+}
+
+/* An fmi2Instantiate failure, before an instance exists. */
+static void instantiate_log(const fmi2CallbackFunctions *f, fmi2String name, const char *fmt, ...)
+    SHIM_PRINTF(3, 4);
+static void instantiate_log(const fmi2CallbackFunctions *f, fmi2String name, const char *fmt, ...)
+{
+    char buf[10000];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    host_log(f, name, fmi2Error, "logStatusError", buf);
 }
 
 /* Logger handed to the inner.  pythonfmu passes unescaped text as the
@@ -250,13 +370,34 @@ static void shim_logger(fmi2ComponentEnvironment env, fmi2String instanceName,
 }
 
 /* ------------------------------------------------------------------------- */
-/* Loading the inner library                                                 */
+/* Where this library is                                                     */
 /* ------------------------------------------------------------------------- */
 static void shim_anchor(void) {}
 
-/* Directory of this shared object, with trailing '/', or "" if unknown. */
+/* Directory of this shared object, with trailing separator, or "" if unknown. */
 static void own_dir(char *out, size_t n)
 {
+#ifdef _WIN32
+    HMODULE self = NULL;
+    char path[MAX_PATH];
+    char *slash;
+    DWORD len;
+    out[0] = '\0';
+    if (!GetModuleHandleExA(GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS |
+                                GET_MODULE_HANDLE_EX_FLAG_UNCHANGED_REFCOUNT,
+                            (LPCSTR)(void *)&shim_anchor, &self))
+        return;
+    len = GetModuleFileNameA(self, path, sizeof path);
+    if (len == 0 || len >= sizeof path)
+        return;
+    slash = strrchr(path, '\\');
+    if (strrchr(path, '/') > slash)
+        slash = strrchr(path, '/');
+    if (slash == NULL)
+        return;
+    slash[1] = '\0';
+    snprintf(out, n, "%s", path);
+#else
     Dl_info info;
     const char *slash;
     size_t len;
@@ -271,48 +412,397 @@ static void own_dir(char *out, size_t n)
         return;
     memcpy(out, info.dli_fname, len);
     out[len] = '\0';
+#endif
 }
 
-/* Optional: make libpython globally available for non-Python hosts. */
-static void maybe_load_libpython(const char *dir)
+/* ------------------------------------------------------------------------- */
+/* The embedded interpreter: found, loaded and initialized once per process  */
+/* ------------------------------------------------------------------------- */
+typedef int (*PyIntVoid)(void);
+typedef void (*PyVoidInt)(int);
+typedef void *(*PyPtrVoid)(void);
+typedef const char *(*PyStrVoid)(void);
+typedef void (*PyVoidPtr)(void *);
+typedef void *(*PyDecodeLocale)(const char *, size_t *);
+
+static int version_minor(const char *v)
 {
-    char name[1024];
+    /* "3.11.2 (main, ...)" -> 11 */
+    if (v == NULL || v[0] != '3' || v[1] != '.')
+        return -1;
+    return atoi(v + 2);
+}
+
+/* Initialize the interpreter if nobody did.  lib: handle whose symbols are
+ * Python's (RTLD_DEFAULT when already global).  program: executable to
+ * present to Python's getpath (fixes prefix and venv), or "".
+ *
+ * The shim, not pythonfmu, initializes: pythonfmu's PyState (one per copy of
+ * its library, i.e. per FMU) finalizes the interpreter it initialized when its
+ * FMU's last instance goes or its library is unloaded, which killed the other
+ * FMUs of the process (issue 10: segfault in Disturbances' fmi2Terminate after
+ * ShipPlant was freed) and read freed memory at exit after fmi2Fatal or with
+ * instances not freed (valgrind, in finalizePythonInterpreter).  When the
+ * interpreter is already initialized, PyState leaves it alone.  This
+ * interpreter is never finalized: the process ends it.  Signal handlers are
+ * not installed (Py_InitializeEx(0)): the host keeps its own. */
+static int ensure_initialized(void *lib, const char *program, const char *lock_path,
+                              char *err, size_t n)
+{
+    PyIntVoid is_init = NULL;
+    PyVoidInt init_ex = NULL;
+    PyPtrVoid save_thread = NULL;
+    PyVoidPtr set_program = NULL;
+    PyDecodeLocale decode = NULL;
+    PyStrVoid get_version = NULL;
+    void *p;
+    int minor;
+#ifndef _WIN32
+    int fd = -1;
+#endif
+
+#define PYSYM(var, name)                                         \
+    do {                                                         \
+        p = lib_sym(lib, name);                                  \
+        memcpy(&var, &p, sizeof p);                              \
+    } while (0)
+    PYSYM(is_init, "Py_IsInitialized");
+    PYSYM(init_ex, "Py_InitializeEx");
+    PYSYM(save_thread, "PyEval_SaveThread");
+    PYSYM(set_program, "Py_SetProgramName");
+    PYSYM(decode, "Py_DecodeLocale");
+    PYSYM(get_version, "Py_GetVersion");
+#undef PYSYM
+    if (is_init == NULL || init_ex == NULL || save_thread == NULL || get_version == NULL) {
+        snprintf(err, n, "the loaded library is not a CPython 3 libpython (no Py_InitializeEx)");
+        return 0;
+    }
+    minor = version_minor(get_version());
+    if (minor < SHIM_PY_MIN_MINOR) {
+        snprintf(err, n, "the Python found is %.20s; this FMU needs CPython 3.%d or newer",
+                 get_version(), SHIM_PY_MIN_MINOR);
+        return 0;
+    }
+#ifndef _WIN32
+    /* Several FMUs (separate copies of this shim) may instantiate at once from
+     * different threads: serialize check-and-initialize on a lock all copies
+     * share, an flock on the libpython file (per open file description, so it
+     * also excludes other descriptors of this process). */
+    if (lock_path != NULL && lock_path[0] != '\0') {
+        fd = open(lock_path, O_RDONLY | O_CLOEXEC);
+        if (fd >= 0)
+            (void)flock(fd, LOCK_EX);
+    }
+#else
+    (void)lock_path;
+#endif
+    if (!is_init()) {
+        if (program != NULL && program[0] != '\0' && set_program != NULL && decode != NULL) {
+            void *wide = decode(program, NULL); /* kept for the process's life */
+            if (wide != NULL)
+                set_program(wide);
+        }
+        init_ex(0);
+        (void)save_thread(); /* release the GIL; pythonfmu takes it per call */
+    }
+#ifndef _WIN32
+    if (fd >= 0) {
+        (void)flock(fd, LOCK_UN);
+        close(fd);
+    }
+#endif
+    return 1;
+}
+
+#ifndef _WIN32
+#if defined(__x86_64__)
+#define SHIM_MULTIARCH "x86_64-linux-gnu"
+#elif defined(__aarch64__)
+#define SHIM_MULTIARCH "aarch64-linux-gnu"
+#else
+#define SHIM_MULTIARCH ""
+#endif
+
+/* The libpython of a Python installation prefix, for minor 3.m, or "" */
+static int prefix_libpython(const char *prefix, int m, char *out, size_t n)
+{
+    const char *forms[] = {"%s/lib/libpython3.%d.so.1.0", "%s/lib/" SHIM_MULTIARCH "/libpython3.%d.so.1.0",
+                           "%s/lib64/libpython3.%d.so.1.0", "%s/lib/libpython3.%d.so"};
+    size_t i;
+    for (i = 0; i < sizeof forms / sizeof forms[0]; i++) {
+        snprintf(out, n, forms[i], prefix, m);
+        if (is_file(out))
+            return 1;
+    }
+    out[0] = '\0';
+    return 0;
+}
+
+static int has_stdlib(const char *prefix, int m)
+{
     char path[2048];
+    snprintf(path, sizeof path, "%s/lib/python3.%d/os.py", prefix, m);
+    return is_file(path);
+}
+
+/* Try one libpython: load it globally (pythonfmu's binary leaves its Py*
+ * symbols to the process, fmi-pitfalls item 8), then initialize. */
+static int try_libpython(const char *lib, const char *program, const char *prefix, int m,
+                         char *tried, size_t ntried)
+{
+    char err[1024];
+    void *h;
+    if (prefix != NULL && prefix[0] != '\0' && m > 0 && getenv("PYTHONHOME") == NULL &&
+        !has_stdlib(prefix, m)) {
+        /* Py_Initialize aborts the process when it finds no standard library */
+        append(tried, ntried, "\n  %s: no standard library at %s/lib/python3.%d", lib, prefix, m);
+        return 0;
+    }
+    h = dlopen(lib, RTLD_NOW | RTLD_GLOBAL); /* never closed: the process keeps Python */
+    if (h == NULL) {
+        lib_error(err, sizeof err);
+        append(tried, ntried, "\n  %s: %s", lib, err);
+        return 0;
+    }
+    if (!ensure_initialized(h, program, lib, err, sizeof err)) {
+        append(tried, ntried, "\n  %s: %s", lib, err);
+        return 0;
+    }
+    return 1;
+}
+
+static int read_line(const char *path, char *out, size_t n)
+{
+    FILE *f = fopen(path, "r");
+    out[0] = '\0';
+    if (f == NULL)
+        return 0;
+    if (fgets(out, (int)n, f) == NULL)
+        out[0] = '\0';
+    fclose(f);
+    out[strcspn(out, "\r\n")] = '\0';
+    return out[0] != '\0';
+}
+
+/* "key = value" of a pyvenv.cfg */
+static int cfg_value(const char *cfg, const char *key, char *out, size_t n)
+{
+    char line[2048];
+    FILE *f = fopen(cfg, "r");
+    size_t klen = strlen(key);
+    out[0] = '\0';
+    if (f == NULL)
+        return 0;
+    while (fgets(line, sizeof line, f) != NULL) {
+        char *p = line;
+        while (*p == ' ' || *p == '\t') p++;
+        if (strncmp(p, key, klen) != 0)
+            continue;
+        p += klen;
+        while (*p == ' ' || *p == '\t') p++;
+        if (*p != '=')
+            continue;
+        p++;
+        while (*p == ' ' || *p == '\t') p++;
+        p[strcspn(p, "\r\n")] = '\0';
+        snprintf(out, n, "%s", p);
+        break;
+    }
+    fclose(f);
+    return out[0] != '\0';
+}
+
+/* A python3 executable: its installation prefix, the minor version if it can
+ * be told from the files, and a libpython of it. */
+static int try_executable(const char *exe, char *tried, size_t ntried)
+{
+    char dir[2048], cfg[2300], home[2048], version[64], real[4096], prefix[2048], lib[2300];
+    char *slash;
+    int m, minor = -1;
+
+    snprintf(dir, sizeof dir, "%s", exe);
+    slash = strrchr(dir, '/');
+    if (slash == NULL)
+        return 0;
+    *slash = '\0';
+    /* a virtual environment: its pyvenv.cfg names the base installation; the
+     * venv's own executable goes to Python so that its site-packages count */
+    snprintf(cfg, sizeof cfg, "%s/../pyvenv.cfg", dir);
+    if (cfg_value(cfg, "home", home, sizeof home)) {
+        if (cfg_value(cfg, "version", version, sizeof version) ||
+            cfg_value(cfg, "version_info", version, sizeof version))
+            minor = version_minor(version);
+        snprintf(prefix, sizeof prefix, "%s", home);
+    } else {
+        if (realpath(exe, real) == NULL)
+            return 0;
+        slash = strrchr(real, '/');
+        if (slash != NULL && strncmp(slash + 1, "python3.", 8) == 0)
+            minor = atoi(slash + 9);
+        if (slash != NULL)
+            *slash = '\0';
+        snprintf(prefix, sizeof prefix, "%s", real);
+    }
+    /* prefix = parent of the bin directory */
+    slash = strrchr(prefix, '/');
+    if (slash == NULL)
+        return 0;
+    *slash = '\0';
+    if (prefix[0] == '\0')
+        snprintf(prefix, sizeof prefix, "/");
+    for (m = SHIM_PY_MAX_MINOR; m >= SHIM_PY_MIN_MINOR; m--) {
+        if (minor > 0 && m != minor)
+            continue;
+        if (!has_stdlib(prefix, m))
+            continue;
+        if (!prefix_libpython(prefix, m, lib, sizeof lib)) {
+            append(tried, ntried,
+                   "\n  %s: Python 3.%d without its shared library libpython3.%d.so.1.0 "
+                   "(Debian/Ubuntu: apt install libpython3.%d; a source build: "
+                   "./configure --enable-shared)", exe, m, m, m);
+            continue;
+        }
+        if (try_libpython(lib, exe, prefix, m, tried, ntried))
+            return 1;
+    }
+    if (minor > 0 && (minor < SHIM_PY_MIN_MINOR || minor > SHIM_PY_MAX_MINOR))
+        append(tried, ntried, "\n  %s: Python 3.%d, this FMU needs 3.%d to 3.%d", exe, minor,
+               SHIM_PY_MIN_MINOR, SHIM_PY_MAX_MINOR);
+    return 0;
+}
+
+/* Find, load and initialize a Python, in this order (docs/fmus.md):
+ *  0. the process already has Python (a Python host, or libpython preloaded);
+ *  1. NFAD_FMU_LIBPYTHON: a libpython path or soname;
+ *  2. binaries/linux64/libpython.txt beside the shim (optional, install time);
+ *  3. PYTHONHOME: its lib/libpython3.m.so.1.0;
+ *  4. each "python3" on PATH, in PATH order (a venv counts with its packages);
+ *  5. /usr/local/bin/python3, /usr/bin/python3;
+ *  6. libpython3.m.so.1.0 through the dynamic linker's search path, newest m first.
+ * PYTHONHOME and PYTHONPATH, if set, are honoured by Python itself. */
+static int find_python(const char *dir, char *err, size_t n)
+{
+    char tried[6000], name[2048], path[4096], exe[4096];
     const char *env;
+    void *self;
+    int m;
 
-    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL)
-        return; /* running inside a Python interpreter already */
+    self = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
+    if (self != NULL) /* Python is in the process: initialize it if its host did not */
+        return ensure_initialized(RTLD_DEFAULT, "", "", err, n);
 
-    name[0] = '\0';
+    tried[0] = '\0';
     env = getenv(SHIM_LIBPYTHON_ENV);
     if (env != NULL && env[0] != '\0') {
-        snprintf(name, sizeof name, "%s", env);
-    } else {
-        FILE *f;
-        snprintf(path, sizeof path, "%s%s", dir, SHIM_LIBPYTHON_FILE);
-        f = fopen(path, "r");
-        if (f != NULL) {
-            if (fgets(name, sizeof name, f) == NULL)
-                name[0] = '\0';
-            fclose(f);
-        }
-        name[strcspn(name, "\r\n")] = '\0';
+        if (try_libpython(env, "", "", 0, tried, sizeof tried))
+            return 1;
     }
-    if (name[0] == '\0')
-        return;
-    /* absolute path or bare soname as given; a relative path with '/' is
-     * taken relative to the shim's directory */
-    if (name[0] != '/' && strchr(name, '/') != NULL)
-        snprintf(path, sizeof path, "%s%s", dir, name);
-    else
-        snprintf(path, sizeof path, "%s", name);
-    /* deliberately never dlclose'd */
-    (void)dlopen(path, RTLD_NOW | RTLD_GLOBAL);
+    snprintf(path, sizeof path, "%s%s", dir, SHIM_LIBPYTHON_FILE);
+    if (read_line(path, name, sizeof name)) {
+        /* a relative path with '/' is relative to the shim's directory */
+        if (name[0] != '/' && strchr(name, '/') != NULL)
+            snprintf(path, sizeof path, "%s%s", dir, name);
+        else
+            snprintf(path, sizeof path, "%s", name);
+        if (try_libpython(path, "", "", 0, tried, sizeof tried))
+            return 1;
+    }
+    env = getenv("PYTHONHOME");
+    if (env != NULL && env[0] != '\0') {
+        char home[2048];
+        snprintf(home, sizeof home, "%s", env);
+        home[strcspn(home, ":")] = '\0'; /* "prefix:exec_prefix" */
+        for (m = SHIM_PY_MAX_MINOR; m >= SHIM_PY_MIN_MINOR; m--)
+            if (prefix_libpython(home, m, path, sizeof path) &&
+                try_libpython(path, "", "", 0, tried, sizeof tried))
+                return 1;
+    }
+    env = getenv("PATH");
+    if (env != NULL) {
+        const char *p = env;
+        while (*p) {
+            size_t len = strcspn(p, ":");
+            if (len > 0 && len < sizeof name) {
+                memcpy(name, p, len);
+                name[len] = '\0';
+                snprintf(exe, sizeof exe, "%s/python3", name);
+                if (name[0] == '/' && access(exe, X_OK) == 0 && try_executable(exe, tried, sizeof tried))
+                    return 1;
+            }
+            p += len;
+            if (*p == ':')
+                p++;
+        }
+    }
+    if (access("/usr/local/bin/python3", X_OK) == 0 &&
+        try_executable("/usr/local/bin/python3", tried, sizeof tried))
+        return 1;
+    if (access("/usr/bin/python3", X_OK) == 0 && try_executable("/usr/bin/python3", tried, sizeof tried))
+        return 1;
+    for (m = SHIM_PY_MAX_MINOR; m >= SHIM_PY_MIN_MINOR; m--) {
+        snprintf(name, sizeof name, "libpython3.%d.so.1.0", m);
+        void *h = dlopen(name, RTLD_NOW | RTLD_GLOBAL | RTLD_NOLOAD);
+        if (h == NULL)
+            h = dlopen(name, RTLD_NOW | RTLD_GLOBAL);
+        if (h == NULL)
+            continue;
+        {
+            /* derive the prefix from where the library is, and present that
+             * prefix's executable to Python (if it has one) */
+            Dl_info info;
+            void *sym = dlsym(h, "Py_IsInitialized");
+            char prefix[2048] = "";
+            char program[2300] = "";
+            if (sym != NULL && dladdr(sym, &info) != 0 && info.dli_fname != NULL) {
+                char *cut;
+                snprintf(prefix, sizeof prefix, "%s", info.dli_fname);
+                cut = strstr(prefix, "/lib/");
+                if (cut == NULL)
+                    cut = strstr(prefix, "/lib64/");
+                if (cut != NULL)
+                    *cut = '\0';
+                snprintf(program, sizeof program, "%s/bin/python3.%d", prefix, m);
+                if (access(program, X_OK) != 0)
+                    program[0] = '\0';
+            }
+            if (prefix[0] != '\0' && getenv("PYTHONHOME") == NULL && !has_stdlib(prefix, m)) {
+                append(tried, sizeof tried, "\n  %s: no standard library at %s/lib/python3.%d",
+                       name, prefix, m);
+                continue;
+            }
+            if (ensure_initialized(h, program, info.dli_fname, err, n))
+                return 1;
+            append(tried, sizeof tried, "\n  %s: %s", name, err);
+        }
+    }
+    snprintf(err, n,
+             "no usable Python found for this FMU: it needs CPython 3.%d-3.%d with its shared "
+             "library (Debian/Ubuntu: apt install python3 libpython3.11 python3-numpy "
+             "python3-scipy), or NFAD_FMU_LIBPYTHON=/path/to/libpython3.X.so.1.0; %s. "
+             "Tried, in order:%s",
+             SHIM_PY_MIN_MINOR, SHIM_PY_MAX_MINOR, SHIM_NEEDS,
+             tried[0] ? tried : "\n  (no candidate: no python3 on PATH, no libpython3.X.so.1.0)");
+    return 0;
 }
+#else  /* _WIN32 */
+/* pythonfmu's DLL imports python3.dll: Windows' loader finds it (PATH, the
+ * host's directory).  Once it is loaded, initialize as on Linux. */
+static int find_python(const char *dir, char *err, size_t n)
+{
+    HMODULE py = GetModuleHandleA("python3.dll");
+    (void)dir;
+    if (py == NULL)
+        return 1; /* a stand-in inner without Python (tests), or it failed to load */
+    return ensure_initialized((void *)py, "", "", err, n);
+}
+#endif
 
+/* ------------------------------------------------------------------------- */
+/* Loading the inner library                                                 */
+/* ------------------------------------------------------------------------- */
 #define RESOLVE(field)                                                        \
     do {                                                                      \
-        void *sym_ = dlsym(g_inner_handle, "fmi2" #field);                    \
+        void *sym_ = lib_sym(g_inner_handle, "fmi2" #field);                  \
         if (sym_ == NULL) {                                                   \
             snprintf(g_load_error, sizeof g_load_error,                       \
                      "symbol fmi2" #field " not found in %s", path);          \
@@ -326,8 +816,8 @@ static void maybe_load_libpython(const char *dir)
 static int guid_matches(const char *guid)
 {
     char dir[1024], path[1200], expected[256];
-    FILE *f;
     size_t len;
+    FILE *f;
     own_dir(dir, sizeof dir);
     snprintf(path, sizeof path, "%sguid.txt", dir);
     f = fopen(path, "r");
@@ -344,23 +834,52 @@ static int guid_matches(const char *guid)
     return guid != NULL && strcmp(guid, expected) == 0;
 }
 
+static void pin_self(void)
+{
+#ifdef _WIN32
+    /* as -z nodelete on Linux: the shim's globals must outlive FreeLibrary */
+    HMODULE self;
+    GetModuleHandleExA(GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS | GET_MODULE_HANDLE_EX_FLAG_PIN,
+                       (LPCSTR)(void *)&shim_anchor, &self);
+#endif
+}
+
 static void load_inner(void)
 {
     char dir[1024];
     char path[1200];
-    const char *err;
+    char err[1024];
 
+    pin_self();
     own_dir(dir, sizeof dir);
-    maybe_load_libpython(dir);
+#ifndef _WIN32
+    if (!find_python(dir, g_load_error, sizeof g_load_error))
+        return;
+#endif
     snprintf(path, sizeof path, "%s%s", dir, SHIM_INNER_NAME);
-
-    g_inner_handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    g_inner_handle = lib_open(path);
     if (g_inner_handle == NULL) {
-        err = dlerror();
-        snprintf(g_load_error, sizeof g_load_error, "cannot load %s: %s", path,
-                 err ? err : "unknown error");
+        lib_error(err, sizeof err);
+        snprintf(g_load_error, sizeof g_load_error,
+                 "cannot load %s: %s"
+#ifdef _WIN32
+                 " (it needs python3.dll of a CPython 3.%d+ on PATH)"
+#endif
+                 "; %s",
+                 path, err,
+#ifdef _WIN32
+                 SHIM_PY_MIN_MINOR,
+#endif
+                 SHIM_NEEDS);
         return;
     }
+#ifdef _WIN32
+    if (!find_python(dir, g_load_error, sizeof g_load_error)) {
+        lib_close(g_inner_handle);
+        g_inner_handle = NULL;
+        return;
+    }
+#endif
     RESOLVE(SetDebugLogging);
     RESOLVE(Instantiate);
     RESOLVE(FreeInstance);
@@ -400,7 +919,7 @@ static void load_inner(void)
 static int acquire_inner(void)
 {
     int ok;
-    pthread_mutex_lock(&g_lock);
+    lock_global();
     if (g_inner_handle == NULL) {
         g_inner_ok = 0;
         g_load_error[0] = '\0';
@@ -409,14 +928,14 @@ static int acquire_inner(void)
     ok = g_inner_ok;
     if (ok)
         g_live_instances++;
-    pthread_mutex_unlock(&g_lock);
+    unlock_global();
     return ok;
 }
 
 /* One user fewer; unload the inner when nobody uses it any more. */
 static void release_inner(void)
 {
-    pthread_mutex_lock(&g_lock);
+    lock_global();
     if (g_live_instances > 0)
         g_live_instances--;
     if (g_live_instances == 0 && !g_keep_loaded && g_inner_handle != NULL) {
@@ -425,19 +944,241 @@ static void release_inner(void)
          * C++ unique symbols make it NODELETE), and its static destructors then
          * ran at process exit, after a Python host had finalized its
          * interpreter: "corrupted double-linked list" in 4 of 10 runs, 0 of 22
-         * with this call. In a Python host the PyState's thread has already
-         * returned; this only joins it. */
+         * with this call.  The PyState never owns the interpreter (the shim
+         * initialized it first: ensure_initialized), so this never finalizes
+         * Python; it only joins PyState's finished thread. */
         void (*finalize)(void) = NULL;
-        void *symbol = dlsym(g_inner_handle, "finalizePythonInterpreter");
+        void *symbol = lib_sym(g_inner_handle, "finalizePythonInterpreter");
         memcpy(&finalize, &symbol, sizeof symbol);
         if (finalize != NULL)
             finalize();
-        dlclose(g_inner_handle);
+        lib_close(g_inner_handle);
         g_inner_handle = NULL;
         g_inner_ok = 0;
         memset(&g_inner, 0, sizeof g_inner);
     }
-    pthread_mutex_unlock(&g_lock);
+    unlock_global();
+}
+
+/* ------------------------------------------------------------------------- */
+/* Resource locations (FMI 2.0 section 2.1.5; RFC 8089)                      */
+/* ------------------------------------------------------------------------- */
+static int hexval(int c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+/* file URI -> local path, or 0 with a reason.  Accepted: file:/abs,
+ * file:///abs, file://localhost/abs (any case), percent-encoding of any byte
+ * (UTF-8 names), a trailing slash; on Windows file:///C:/dir and
+ * file://server/share (UNC).  A plain absolute path is taken as it is (some
+ * hosts pass one).  pythonfmu 0.7.0 itself strips only "file://" and decodes
+ * only %20: the other forms reached PyObject_Call(NULL) and segfaulted
+ * (fmi-pitfalls item 23). */
+static int resource_path(const char *uri, char *out, size_t n, char *why, size_t nwhy)
+{
+    const char *p;
+    size_t j = 0;
+    if (uri == NULL) {
+        snprintf(why, nwhy, "the resource location is NULL; this FMU needs its resources folder");
+        return 0;
+    }
+    if (strncasecmp(uri, "file:", 5) == 0) {
+        p = uri + 5;
+        if (p[0] == '/' && p[1] == '/') {
+            const char *auth = p + 2;
+            size_t alen = strcspn(auth, "/");
+            if (alen == 0 || (alen == 9 && strncasecmp(auth, "localhost", 9) == 0)) {
+                p = auth + alen;
+            } else {
+#ifdef _WIN32
+                p = uri + 5; /* file://server/share -> //server/share (UNC) */
+#else
+                snprintf(why, nwhy, "the resource location \"%.400s\" names the host \"%.*s\"; "
+                         "only local files (file:///path or file://localhost/path) can be used",
+                         uri, (int)(alen > 200 ? 200 : alen), auth);
+                return 0;
+#endif
+            }
+        }
+        if (p[0] != '/') {
+            snprintf(why, nwhy, "the resource location \"%.400s\" is not an absolute file URI "
+                     "(file:///absolute/path)", uri);
+            return 0;
+        }
+#ifdef _WIN32
+        /* /C:/dir or /C|/dir -> C:/dir */
+        if (isalpha((unsigned char)p[1]) && (p[2] == ':' || p[2] == '|') &&
+            (p[3] == '/' || p[3] == '\0')) {
+            out[j++] = p[1];
+            out[j++] = ':';
+            p += 3;
+        }
+#endif
+    } else if (uri[0] == '/'
+#ifdef _WIN32
+               || (isalpha((unsigned char)uri[0]) && uri[1] == ':')
+#endif
+    ) {
+        p = uri; /* a plain path */
+    } else {
+        snprintf(why, nwhy, "the resource location \"%.400s\" is not a file URI "
+                 "(file:///absolute/path, FMI 2.0 section 2.1.5)", uri);
+        return 0;
+    }
+    for (; *p && *p != '?' && *p != '#'; p++) {
+        int c = (unsigned char)*p;
+        if (c == '%') {
+            int hi = hexval((unsigned char)p[1]), lo = hi >= 0 ? hexval((unsigned char)p[2]) : -1;
+            if (hi < 0 || lo < 0) {
+                snprintf(why, nwhy, "the resource location \"%.400s\" has a bad percent-encoding "
+                         "(%% must be followed by two hex digits)", uri);
+                return 0;
+            }
+            c = hi * 16 + lo;
+            if (c == 0) {
+                snprintf(why, nwhy, "the resource location \"%.400s\" encodes a NUL byte", uri);
+                return 0;
+            }
+            p += 2;
+        }
+        if (j + 2 >= n) {
+            snprintf(why, nwhy, "the resource location is too long (%zu characters)", strlen(uri));
+            return 0;
+        }
+        out[j++] = (char)c;
+    }
+    while (j > 1 && out[j - 1] == '/')
+        j--; /* pythonfmu appends "/<module>.py" */
+    out[j] = '\0';
+    /* pythonfmu rewrites "%20" to " " and drops "file://" in whatever it gets */
+    if (strstr(out, "%20") != NULL || strstr(out, "file://") != NULL) {
+        snprintf(why, nwhy, "the resources folder \"%.400s\" contains \"%%20\" or \"file://\" in "
+                 "its name, which pythonfmu 0.7.0 would rewrite; extract the FMU elsewhere", out);
+        return 0;
+    }
+    if (!is_dir(out)) {
+        snprintf(why, nwhy, "the resource location \"%.400s\" is the folder \"%.400s\", which does "
+                 "not exist (the host should pass the FMU's extracted resources folder)", uri, out);
+        return 0;
+    }
+    return 1;
+}
+
+/* ------------------------------------------------------------------------- */
+/* Argument checks                                                           */
+/* ------------------------------------------------------------------------- */
+/* strict UTF-8 (RFC 3629: no overlongs, no surrogates, <= U+10FFFF) */
+static int valid_utf8(const unsigned char *s)
+{
+    while (*s) {
+        unsigned c = *s;
+        int k, i;
+        unsigned cp;
+        if (c < 0x80) { s++; continue; }
+        if (c >= 0xC2 && c <= 0xDF) { k = 1; cp = c & 0x1F; }
+        else if (c >= 0xE0 && c <= 0xEF) { k = 2; cp = c & 0x0F; }
+        else if (c >= 0xF0 && c <= 0xF4) { k = 3; cp = c & 0x07; }
+        else return 0;
+        for (i = 1; i <= k; i++) {
+            if ((s[i] & 0xC0) != 0x80)
+                return 0;
+            cp = (cp << 6) | (s[i] & 0x3F);
+        }
+        if ((k == 2 && (cp < 0x800 || (cp >= 0xD800 && cp <= 0xDFFF))) ||
+            (k == 3 && (cp < 0x10000 || cp > 0x10FFFF)))
+            return 0;
+        s += k + 1;
+    }
+    return 1;
+}
+
+/* arrays may be NULL only when empty */
+#define CHECK_ARRAYS(s, fn, vr, nvr, values)                                          \
+    do {                                                                              \
+        if ((nvr) > 0 && ((vr) == NULL || (values) == NULL)) {                        \
+            shim_log((s), fmi2Error, fn ": %zu value references but a NULL array", \
+                     (size_t)(nvr));                                                  \
+            return fmi2Error;                                                         \
+        }                                                                             \
+    } while (0)
+
+/* ------------------------------------------------------------------------- */
+/* FMU states: the ones handed out, per instance                             */
+/* ------------------------------------------------------------------------- */
+static int state_index(const ShimInstance *s, fmi2FMUstate st)
+{
+    size_t i;
+    for (i = 0; i < s->n_states; i++)
+        if (s->states[i] == st)
+            return (int)i;
+    return -1;
+}
+
+static int state_add(ShimInstance *s, fmi2FMUstate st)
+{
+    if (s->n_states == s->cap_states) {
+        size_t cap = s->cap_states ? 2 * s->cap_states : 8;
+        fmi2FMUstate *grown = (fmi2FMUstate *)realloc(s->states, cap * sizeof *grown);
+        if (grown == NULL)
+            return 0;
+        s->states = grown;
+        s->cap_states = cap;
+    }
+    s->states[s->n_states++] = st;
+    return 1;
+}
+
+static void state_remove(ShimInstance *s, int i)
+{
+    s->states[i] = s->states[--s->n_states];
+}
+
+/* Serialized states: a header the shim checks before any byte reaches Python
+ * (pythonfmu parses with json.loads and turns the exception into fmi2Fatal,
+ * freeing the slave: issue 10).  Header, little-endian: "NFADFMU1", a hash of
+ * the GUID, the payload length, a CRC-32 of the payload, 4 zero bytes. */
+#define STATE_MAGIC "NFADFMU1"
+#define STATE_HEADER 32
+
+static uint64_t fnv1a(const char *s)
+{
+    uint64_t h = 1469598103934665603ULL;
+    for (; s != NULL && *s; s++) {
+        h ^= (unsigned char)*s;
+        h *= 1099511628211ULL;
+    }
+    return h;
+}
+
+static uint32_t crc32_of(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++)
+            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return ~c;
+}
+
+static void put64(unsigned char *p, uint64_t v)
+{
+    int i;
+    for (i = 0; i < 8; i++) p[i] = (unsigned char)(v >> (8 * i));
+}
+
+static uint64_t get64(const unsigned char *p)
+{
+    uint64_t v = 0;
+    int i;
+    for (i = 7; i >= 0; i--) v = (v << 8) | p[i];
+    return v;
 }
 
 /* ------------------------------------------------------------------------- */
@@ -511,40 +1252,59 @@ SHIM_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
 {
     ShimInstance *s;
     fmi2Status failure;
+    char resources[4096], why[1200];
 
+    if (functions == NULL)
+        return NULL; /* FMI 2.0 requires the callbacks; nothing to log with */
+    if (instanceName == NULL) {
+        instantiate_log(functions, "", "fmi2Instantiate: the instance name is NULL "
+                        "(FMI 2.0 requires a name)");
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        instantiate_log(functions, instanceName, "fmi2Instantiate: fmuType %d requested; this "
+                        "FMU supports co-simulation only (fmi2CoSimulation = 1)", (int)fmuType);
+        return NULL;
+    }
     if (!guid_matches(fmuGUID)) {
-        host_log(functions, instanceName, fmi2Error, "logStatusError",
-                 "fmi2Instantiate: the GUID given by the host does not match this FMU's binary "
-                 "(binaries/linux64/guid.txt): the modelDescription and the binary belong to "
-                 "different builds");
+        instantiate_log(functions, instanceName,
+                        "fmi2Instantiate: the GUID given by the host (%.100s) does not match this "
+                        "FMU's binary (binaries/" SHIM_PLATFORM "/guid.txt): the modelDescription "
+                        "and the binary belong to different builds",
+                        fmuGUID ? fmuGUID : "NULL");
+        return NULL;
+    }
+    if (!resource_path(fmuResourceLocation, resources, sizeof resources, why, sizeof why)) {
+        instantiate_log(functions, instanceName, "fmi2Instantiate: %s", why);
         return NULL;
     }
     if (!acquire_inner()) {
-        host_log(functions, instanceName, fmi2Fatal, NULL, g_load_error);
+        instantiate_log(functions, instanceName, "fmi2Instantiate: %s", g_load_error);
         return NULL;
     }
     s = (ShimInstance *)calloc(1, sizeof *s);
     if (s == NULL) {
-        host_log(functions, instanceName, fmi2Fatal, NULL, "out of memory");
+        host_log(functions, instanceName, fmi2Error, NULL, "out of memory");
         release_inner();
         return NULL;
     }
-    if (functions != NULL)
-        s->host = *functions;
+    s->host = *functions;
     s->host_logging_on = loggingOn ? 1 : 0;
     s->worst = fmi2OK;
-    s->name = strdup(instanceName ? instanceName : "");
+    s->name = strdup(instanceName);
+    s->guid_hash = fnv1a(fmuGUID);
     s->own.logger = shim_logger;
     s->own.allocateMemory = calloc;
     s->own.freeMemory = free;
     s->own.stepFinished = NULL;
     s->own.componentEnvironment = s; /* the shim logger finds the instance */
 
-    s->inner = g_inner.Instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation,
-                                   &s->own, visible, fmi2True);
+    s->inner = g_inner.Instantiate(instanceName, fmuType, fmuGUID, resources, &s->own, visible,
+                                   fmi2True);
     if (s->inner == NULL) {
         failure = s->worst >= fmi2Error ? s->worst : fmi2Error;
-        shim_log(s, failure, "fmi2Instantiate: the Python slave could not be instantiated");
+        shim_log(s, failure, "fmi2Instantiate: the Python slave could not be instantiated; "
+                 SHIM_NEEDS);
         free(s->name);
         free(s);
         release_inner();
@@ -556,6 +1316,7 @@ SHIM_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
 SHIM_EXPORT void fmi2FreeInstance(fmi2Component c)
 {
     ShimInstance *s = (ShimInstance *)c;
+    size_t i;
     if (s == NULL)
         return;
     if (s->inner_fatal) {
@@ -564,13 +1325,16 @@ SHIM_EXPORT void fmi2FreeInstance(fmi2Component c)
          * again (use-after-free).  The inner component keeps a pointer to
          * s->own and s, so the shim struct is leaked together with it, and
          * the inner library stays loaded for good. */
-        pthread_mutex_lock(&g_lock);
+        lock_global();
         g_keep_loaded = 1;
-        pthread_mutex_unlock(&g_lock);
+        unlock_global();
         release_inner();
         return;
     }
     s->worst = fmi2OK;
+    for (i = 0; i < s->n_states; i++) /* states the host did not free */
+        g_inner.FreeFMUstate(s->inner, &s->states[i]);
+    free(s->states);
     g_inner.FreeInstance(s->inner);
     free(s->name);
     free(s);
@@ -616,86 +1380,252 @@ SHIM_EXPORT fmi2Status fmi2Terminate(fmi2Component c) { FORWARD0(Terminate, c); 
 
 SHIM_EXPORT fmi2Status fmi2Reset(fmi2Component c) { FORWARD0(Reset, c); }
 
-SHIM_EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[],
-                                   size_t nvr, fmi2Real value[])
-{
-    FORWARD(GetReal, c, vr, nvr, value);
-}
+#define GETTER(fn, type)                                                                 \
+    SHIM_EXPORT fmi2Status fmi2##fn(fmi2Component c, const fmi2ValueReference vr[],     \
+                                    size_t nvr, type value[])                           \
+    {                                                                                    \
+        ShimInstance *s = begin_call(c, "fmi2" #fn);                                     \
+        if (s == NULL)                                                                   \
+            return fmi2Error;                                                            \
+        CHECK_ARRAYS(s, "fmi2" #fn, vr, nvr, value);                                     \
+        return end_call(s, g_inner.fn(s->inner, vr, nvr, value), "fmi2" #fn);           \
+    }
 
-SHIM_EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[],
-                                      size_t nvr, fmi2Integer value[])
-{
-    FORWARD(GetInteger, c, vr, nvr, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[],
-                                      size_t nvr, fmi2Boolean value[])
-{
-    FORWARD(GetBoolean, c, vr, nvr, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[],
-                                     size_t nvr, fmi2String value[])
-{
-    FORWARD(GetString, c, vr, nvr, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[],
-                                   size_t nvr, const fmi2Real value[])
-{
-    FORWARD(SetReal, c, vr, nvr, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[],
-                                      size_t nvr, const fmi2Integer value[])
-{
-    FORWARD(SetInteger, c, vr, nvr, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[],
-                                      size_t nvr, const fmi2Boolean value[])
-{
-    FORWARD(SetBoolean, c, vr, nvr, value);
-}
+GETTER(GetReal, fmi2Real)
+GETTER(GetInteger, fmi2Integer)
+GETTER(GetBoolean, fmi2Boolean)
+GETTER(GetString, fmi2String)
+GETTER(SetReal, const fmi2Real)
+GETTER(SetInteger, const fmi2Integer)
+GETTER(SetBoolean, const fmi2Boolean)
 
 SHIM_EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[],
                                      size_t nvr, const fmi2String value[])
 {
-    FORWARD(SetString, c, vr, nvr, value);
+    ShimInstance *s = begin_call(c, "fmi2SetString");
+    size_t i;
+    if (s == NULL)
+        return fmi2Error;
+    CHECK_ARRAYS(s, "fmi2SetString", vr, nvr, value);
+    for (i = 0; i < nvr; i++) {
+        /* pythonfmu decodes with Py_BuildValue("s"): NULL on bad UTF-8, then
+         * a NULL list item and fmi2Fatal (issue 10) */
+        if (value[i] == NULL) {
+            shim_log(s, fmi2Error, "fmi2SetString: value %zu (value reference %u) is NULL", i,
+                     vr[i]);
+            return fmi2Error;
+        }
+        if (!valid_utf8((const unsigned char *)value[i])) {
+            shim_log(s, fmi2Error, "fmi2SetString: value %zu (value reference %u) is not valid "
+                     "UTF-8; FMI 2.0 strings are UTF-8", i, vr[i]);
+            return fmi2Error;
+        }
+    }
+    return end_call(s, g_inner.SetString(s->inner, vr, nvr, value), "fmi2SetString");
+}
+
+/* A new state from the inner replaces the one the host passes in *FMUstate
+ * (FMI 2.0 2.1.8: a non-NULL *FMUstate is a state to be reused); pythonfmu
+ * overwrote the pointer and leaked the old state (+65 to +167 MiB per 50 000
+ * calls, issue 10). */
+static fmi2Status adopt_state(ShimInstance *s, fmi2FMUstate fresh, fmi2FMUstate *FMUstate,
+                              const char *fn)
+{
+    int old = *FMUstate != NULL ? state_index(s, *FMUstate) : -1;
+    if (!state_add(s, fresh)) {
+        g_inner.FreeFMUstate(s->inner, &fresh);
+        shim_log(s, fmi2Error, "%s: out of memory", fn);
+        return fmi2Error;
+    }
+    if (old >= 0) {
+        fmi2FMUstate previous = *FMUstate;
+        state_remove(s, old);
+        g_inner.FreeFMUstate(s->inner, &previous);
+    }
+    *FMUstate = fresh;
+    return fmi2OK;
+}
+
+static int known_state(ShimInstance *s, fmi2FMUstate st, const char *fn)
+{
+    if (st != NULL && state_index(s, st) >= 0)
+        return 1;
+    shim_log(s, fmi2Error, "%s: %s FMU state (not one this instance handed out, or already freed)",
+             fn, st == NULL ? "a NULL" : "an unknown");
+    return 0;
 }
 
 SHIM_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    FORWARD(GetFMUstate, c, FMUstate);
+    ShimInstance *s = begin_call(c, "fmi2GetFMUstate");
+    fmi2FMUstate fresh = NULL;
+    fmi2Status st;
+    if (s == NULL)
+        return fmi2Error;
+    if (FMUstate == NULL) {
+        shim_log(s, fmi2Error, "fmi2GetFMUstate: FMUstate is a NULL pointer");
+        return fmi2Error;
+    }
+    if (*FMUstate != NULL && state_index(s, *FMUstate) < 0) {
+        shim_log(s, fmi2Error, "fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this "
+                 "instance");
+        return fmi2Error;
+    }
+    st = end_call(s, g_inner.GetFMUstate(s->inner, &fresh), "fmi2GetFMUstate");
+    if (fresh == NULL)
+        return st > fmi2Error ? st : fmi2Error;
+    if (st >= fmi2Error) {
+        if (!s->dead)
+            g_inner.FreeFMUstate(s->inner, &fresh);
+        return st;
+    }
+    return adopt_state(s, fresh, FMUstate, "fmi2GetFMUstate") == fmi2OK ? st : fmi2Error;
 }
 
 SHIM_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
-    FORWARD(SetFMUstate, c, FMUstate);
+    ShimInstance *s = begin_call(c, "fmi2SetFMUstate");
+    if (s == NULL)
+        return fmi2Error;
+    if (!known_state(s, FMUstate, "fmi2SetFMUstate"))
+        return fmi2Error;
+    return end_call(s, g_inner.SetFMUstate(s->inner, FMUstate), "fmi2SetFMUstate");
 }
 
 SHIM_EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
-    FORWARD(FreeFMUstate, c, FMUstate);
+    ShimInstance *s = begin_call(c, "fmi2FreeFMUstate");
+    int i;
+    fmi2Status st;
+    if (s == NULL)
+        return fmi2Error;
+    if (FMUstate == NULL || *FMUstate == NULL)
+        return fmi2OK; /* FMI 2.0: a NULL state is ignored */
+    i = state_index(s, *FMUstate);
+    if (i < 0) {
+        shim_log(s, fmi2Error, "fmi2FreeFMUstate: an unknown FMU state (not one this instance "
+                 "handed out, or already freed)");
+        return fmi2Error;
+    }
+    state_remove(s, i);
+    st = end_call(s, g_inner.FreeFMUstate(s->inner, FMUstate), "fmi2FreeFMUstate");
+    *FMUstate = NULL; /* FMI 2.0 2.1.8; pythonfmu leaves it dangling */
+    return st;
 }
 
 SHIM_EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate,
                                                   size_t *size)
 {
-    FORWARD(SerializedFMUstateSize, c, FMUstate, size);
+    ShimInstance *s = begin_call(c, "fmi2SerializedFMUstateSize");
+    size_t inner = 0;
+    fmi2Status st;
+    if (s == NULL)
+        return fmi2Error;
+    if (size == NULL) {
+        shim_log(s, fmi2Error, "fmi2SerializedFMUstateSize: size is a NULL pointer");
+        return fmi2Error;
+    }
+    if (!known_state(s, FMUstate, "fmi2SerializedFMUstateSize"))
+        return fmi2Error;
+    st = end_call(s, g_inner.SerializedFMUstateSize(s->inner, FMUstate, &inner),
+                  "fmi2SerializedFMUstateSize");
+    if (st < fmi2Error)
+        *size = inner + STATE_HEADER;
+    return st;
 }
 
 SHIM_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
                                              fmi2Byte serializedState[], size_t size)
 {
-    FORWARD(SerializeFMUstate, c, FMUstate, serializedState, size);
+    ShimInstance *s = begin_call(c, "fmi2SerializeFMUstate");
+    size_t inner = 0;
+    unsigned char *out = (unsigned char *)serializedState;
+    fmi2Status st;
+    if (s == NULL)
+        return fmi2Error;
+    if (!known_state(s, FMUstate, "fmi2SerializeFMUstate"))
+        return fmi2Error;
+    st = end_call(s, g_inner.SerializedFMUstateSize(s->inner, FMUstate, &inner),
+                  "fmi2SerializeFMUstate");
+    if (st >= fmi2Error)
+        return st;
+    if (serializedState == NULL || size < inner + STATE_HEADER) {
+        shim_log(s, fmi2Error, "fmi2SerializeFMUstate: the buffer holds %zu bytes, the state "
+                 "needs %zu (fmi2SerializedFMUstateSize)", size, inner + STATE_HEADER);
+        return fmi2Error;
+    }
+    s->worst = fmi2OK;
+    /* exactly `inner` bytes: pythonfmu copies `size` bytes from its own buffer */
+    st = end_call(s, g_inner.SerializeFMUstate(s->inner, FMUstate, serializedState + STATE_HEADER,
+                                               inner), "fmi2SerializeFMUstate");
+    if (st >= fmi2Error)
+        return st;
+    memcpy(out, STATE_MAGIC, 8);
+    put64(out + 8, s->guid_hash);
+    put64(out + 16, (uint64_t)inner);
+    {
+        uint32_t crc = crc32_of(out + STATE_HEADER, inner);
+        int i;
+        for (i = 0; i < 4; i++) out[24 + i] = (unsigned char)(crc >> (8 * i));
+        memset(out + 28, 0, 4);
+    }
+    return st;
 }
 
 SHIM_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c,
                                                const fmi2Byte serializedState[],
                                                size_t size, fmi2FMUstate *FMUstate)
 {
-    FORWARD(DeSerializeFMUstate, c, serializedState, size, FMUstate);
+    ShimInstance *s = begin_call(c, "fmi2DeSerializeFMUstate");
+    const unsigned char *in = (const unsigned char *)serializedState;
+    fmi2FMUstate fresh = NULL;
+    uint64_t len;
+    uint32_t crc = 0;
+    fmi2Status st;
+    int i;
+    if (s == NULL)
+        return fmi2Error;
+    if (FMUstate == NULL) {
+        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: FMUstate is a NULL pointer");
+        return fmi2Error;
+    }
+    if (*FMUstate != NULL && state_index(s, *FMUstate) < 0) {
+        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: *FMUstate is neither NULL nor a state "
+                 "of this instance");
+        return fmi2Error;
+    }
+    if (serializedState == NULL || size < STATE_HEADER || memcmp(in, STATE_MAGIC, 8) != 0) {
+        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: %zu bytes that are not an FMU state "
+                 "serialized by this FMU (fmi2SerializeFMUstate)", serializedState ? size : 0);
+        return fmi2Error;
+    }
+    if (get64(in + 8) != s->guid_hash) {
+        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: the state was serialized by another FMU "
+                 "(GUID differs)");
+        return fmi2Error;
+    }
+    len = get64(in + 16);
+    if (len != size - STATE_HEADER) {
+        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: %zu bytes given, the state says %llu: "
+                 "truncated or padded", size, (unsigned long long)(len + STATE_HEADER));
+        return fmi2Error;
+    }
+    for (i = 3; i >= 0; i--) crc = (crc << 8) | in[24 + i];
+    if (crc != crc32_of(in + STATE_HEADER, (size_t)len)) {
+        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: the serialized state is corrupted "
+                 "(CRC-32 mismatch)");
+        return fmi2Error;
+    }
+    st = end_call(s, g_inner.DeSerializeFMUstate(s->inner, serializedState + STATE_HEADER,
+                                                 (size_t)len, &fresh), "fmi2DeSerializeFMUstate");
+    if (fresh == NULL)
+        return st > fmi2Error ? st : fmi2Error;
+    if (st >= fmi2Error) {
+        if (!s->dead)
+            g_inner.FreeFMUstate(s->inner, &fresh);
+        return st;
+    }
+    return adopt_state(s, fresh, FMUstate, "fmi2DeSerializeFMUstate") == fmi2OK ? st : fmi2Error;
 }
 
 SHIM_EXPORT fmi2Status fmi2GetDirectionalDerivative(
@@ -733,32 +1663,21 @@ SHIM_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunication
 
 SHIM_EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { FORWARD0(CancelStep, c); }
 
-SHIM_EXPORT fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s,
-                                     fmi2Status *value)
-{
-    FORWARD(GetStatus, c, s, value);
-}
+#define STATUS_GETTER(fn, type)                                                          \
+    SHIM_EXPORT fmi2Status fmi2##fn(fmi2Component c, const fmi2StatusKind k, type *value) \
+    {                                                                                    \
+        ShimInstance *s = begin_call(c, "fmi2" #fn);                                     \
+        if (s == NULL)                                                                   \
+            return fmi2Error;                                                            \
+        if (value == NULL) {                                                             \
+            shim_log(s, fmi2Error, "fmi2" #fn ": value is a NULL pointer");              \
+            return fmi2Error;                                                            \
+        }                                                                                \
+        return end_call(s, g_inner.fn(s->inner, k, value), "fmi2" #fn);                  \
+    }
 
-SHIM_EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s,
-                                         fmi2Real *value)
-{
-    FORWARD(GetRealStatus, c, s, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s,
-                                            fmi2Integer *value)
-{
-    FORWARD(GetIntegerStatus, c, s, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
-                                            fmi2Boolean *value)
-{
-    FORWARD(GetBooleanStatus, c, s, value);
-}
-
-SHIM_EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s,
-                                           fmi2String *value)
-{
-    FORWARD(GetStringStatus, c, s, value);
-}
+STATUS_GETTER(GetStatus, fmi2Status)
+STATUS_GETTER(GetRealStatus, fmi2Real)
+STATUS_GETTER(GetIntegerStatus, fmi2Integer)
+STATUS_GETTER(GetBooleanStatus, fmi2Boolean)
+STATUS_GETTER(GetStringStatus, fmi2String)

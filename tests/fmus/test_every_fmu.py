@@ -83,19 +83,21 @@ def test_requirements_are_declared(built_fmus, name):
     with zipfile.ZipFile(built_fmus[name]) as z:
         requirements = z.read("resources/requirements.txt").decode().split()
     assert any(r.startswith("numpy") for r in requirements)
-    if name == "NfadAutopilot":
-        assert any(r.startswith("scikit-fuzzy") for r in requirements)
-        assert any(r.startswith("networkx") for r in requirements)
+    if name == "NfadAutopilot":  # pure-Python packages travel inside (issue 10), binary ones do not
+        assert any(r.startswith("scipy") for r in requirements)
+        assert not any(r.startswith(("scikit-fuzzy", "networkx")) for r in requirements)
+        with zipfile.ZipFile(built_fmus[name]) as z:
+            assert "resources/site/skfuzzy/__init__.py" in z.namelist()
 
 
 def test_missing_requirement_is_reported_with_what_to_install(built_fmus, tmp_path):
-    """Load NfadAutopilot in a Python where scikit-fuzzy cannot be found."""
+    """Load NfadAutopilot in a Python where scipy (a host requirement) cannot be found."""
     script = tmp_path / "load_without_skfuzzy.py"
     script.write_text(textwrap.dedent(f"""
         import sys, importlib.abc
         class Block(importlib.abc.MetaPathFinder):
             def find_spec(self, name, path=None, target=None):
-                if name == "skfuzzy" or name.startswith("skfuzzy."):
+                if name == "scipy" or name.startswith("scipy."):
                     raise ModuleNotFoundError("blocked for the test: " + name)
         sys.meta_path.insert(0, Block())
         sys.path.insert(0, {str(tmp_path.parents[0])!r})
@@ -113,7 +115,7 @@ def test_missing_requirement_is_reported_with_what_to_install(built_fmus, tmp_pa
     run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
     output = run.stdout + run.stderr
     assert "INSTANTIATE FAILED" in output
-    assert "scikit-fuzzy" in output and "pip install -r" in output, output
+    assert "scipy" in output and "pip install -r" in output, output
 
 
 @pytest.mark.parametrize("name", NAMES)
