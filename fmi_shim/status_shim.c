@@ -844,6 +844,32 @@ static void pin_self(void)
 #endif
 }
 
+/* At exit, with pythonfmu's library still loaded (an instance not freed, or
+ * dead after fmi2Fatal), its static std::shared_ptr<PyState> is destroyed by
+ * an exit handler and then its ELF destructor (onLibraryUnload ->
+ * finalizePythonInterpreter) resets that destroyed shared_ptr again: a double
+ * free ("free(): corrupted unsorted chunks", SIGABRT in 3 of 3 runs; valgrind:
+ * invalid read in finalizePythonInterpreter, block freed by
+ * __run_exit_handlers).  This handler, registered after each load of the
+ * inner (exit handlers run last-registered first), empties the shared_ptr
+ * before its destructor runs; the later reset is then a no-op.  The PyState
+ * never owns the interpreter (ensure_initialized), so nothing is finalized. */
+static int g_exit_done = 0;
+static void at_exit_release_pystate(void)
+{
+    void (*finalize)(void) = NULL;
+    void *symbol;
+    lock_global();
+    if (!g_exit_done && g_inner_handle != NULL) {
+        symbol = lib_sym(g_inner_handle, "finalizePythonInterpreter");
+        memcpy(&finalize, &symbol, sizeof symbol);
+        if (finalize != NULL)
+            finalize();
+    }
+    g_exit_done = 1;
+    unlock_global();
+}
+
 static void load_inner(void)
 {
     char dir[1024];
@@ -912,6 +938,9 @@ static void load_inner(void)
     RESOLVE(GetIntegerStatus);
     RESOLVE(GetBooleanStatus);
     RESOLVE(GetStringStatus);
+#ifndef _WIN32
+    atexit(at_exit_release_pystate);
+#endif
     g_inner_ok = 1;
 }
 
