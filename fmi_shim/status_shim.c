@@ -938,9 +938,7 @@ static void load_inner(void)
     RESOLVE(GetIntegerStatus);
     RESOLVE(GetBooleanStatus);
     RESOLVE(GetStringStatus);
-#ifndef _WIN32
-    atexit(at_exit_release_pystate);
-#endif
+    atexit(at_exit_release_pystate); /* Windows: untested there (no CPython) */
     g_inner_ok = 1;
 }
 

@@ -1,6 +1,8 @@
-"""Our FMUs loaded by a plain C host (dlopen, no Python in the process): the status shim
-loads libpython (NFAD_FMU_LIBPYTHON), the embedded interpreter finds the packages of
-the Python named by PYTHONHOME / PYTHONPATH. docs/fmus.md: 'Loading from a C host'."""
+"""Our FMUs loaded by a plain C host (dlopen, no Python in the process) with the override
+variables (NFAD_FMU_LIBPYTHON, PYTHONHOME, PYTHONPATH: they come first in the shim's
+search order), and with none (the shim finds Python itself). docs/fmus.md: 'Loading from
+a C host'. The three FMUs together, "another machine" and the C-level conformance
+checks are in test_c_master.py and test_conformance.py."""
 import math
 import os
 import shutil
@@ -82,9 +84,9 @@ def test_every_fmu_steps_in_a_c_host(host, built_fmus, tmp_path, name, inp, out)
     assert len(values) == 50 and all(math.isfinite(v) for v in values)
 
 
-def test_without_libpython_the_c_host_gets_a_clear_failure(host, built_fmus, tmp_path):
-    env = {k: v for k, v in os.environ.items() if k != "NFAD_FMU_LIBPYTHON"}
+def test_without_any_variable_the_fmu_finds_python_itself(host, built_fmus, tmp_path):
+    env = {"PATH": os.environ["PATH"]}  # no NFAD_FMU_LIBPYTHON, PYTHONHOME, PYTHONPATH
     fmu = built_fmus["ShipPlant"]
-    run = run_host(host, fmu, tmp_path, vr(fmu, "rudder_order"), 0.1, vr(fmu, "heading"), env=env)
-    assert run.returncode == 3
-    assert "Py" in run.stderr  # the loader's message names the missing Python symbol
+    run = run_host(host, fmu, tmp_path, vr(fmu, "rudder_order"), 20 * DEG, vr(fmu, "heading"), env=env)
+    assert run.returncode == 0, run.stderr
+    assert "status_of_bad_input 3" in run.stdout
