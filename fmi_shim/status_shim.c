@@ -497,6 +497,15 @@ static int ensure_initialized(void *lib, const char *program, const char *lock_p
     (void)lock_path;
 #endif
     if (!is_init()) {
+        /* UTF-8 mode (PEP 540): FMI strings and resource paths are UTF-8, but an
+         * embedded Py_InitializeEx takes the locale's encoding, ASCII in a host
+         * that never calls setlocale: a folder named "Ålesund" then failed with
+         * UnicodeEncodeError('ascii') in findClass (measured, C host, env -i). */
+        int *utf8_mode = NULL;
+        p = lib_sym(lib, "Py_UTF8Mode");
+        memcpy(&utf8_mode, &p, sizeof p);
+        if (utf8_mode != NULL && getenv("PYTHONUTF8") == NULL)
+            *utf8_mode = 1;
         if (program != NULL && program[0] != '\0' && set_program != NULL && decode != NULL) {
             void *wide = decode(program, NULL); /* kept for the process's life */
             if (wide != NULL)
