@@ -83,7 +83,7 @@ def compile_shim_win64(out_path: PathLike, cc: Optional[str] = None) -> Optional
         return None
     out = Path(out_path).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [compiler, "-shared", "-O2", "-Wall", "-Wextra", "-static-libgcc",
+    cmd = [compiler, "-shared", "-O2", "-s", "-Wall", "-Wextra", "-static-libgcc",
            "-o", str(out), str(SHIM_SOURCE)]
     return _run_compiler(cmd, out)
 

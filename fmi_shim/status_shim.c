@@ -179,8 +179,18 @@ SHIM_UNUSED static int is_file(const char *path)
 
 static int is_dir(const char *path)
 {
+#ifdef _WIN32
+    /* paths are UTF-8 (FMI 2.0); the narrow stat would read them as ANSI */
+    wchar_t wide[4096];
+    DWORD attributes;
+    if (MultiByteToWideChar(CP_UTF8, MB_ERR_INVALID_CHARS, path, -1, wide, 4096) == 0)
+        return 0;
+    attributes = GetFileAttributesW(wide);
+    return attributes != INVALID_FILE_ATTRIBUTES && (attributes & FILE_ATTRIBUTE_DIRECTORY);
+#else
     struct stat st;
     return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+#endif
 }
 
 /* append to a bounded text buffer */
