@@ -1501,23 +1501,24 @@ static int known_state(ShimInstance *s, fmi2FMUstate st, const char *fn)
     return 0;
 }
 
-SHIM_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+/* *FMUstate must be NULL or a state of this instance (to be replaced) */
+static int check_target(ShimInstance *s, fmi2FMUstate *FMUstate, const char *fn)
 {
-    ShimInstance *s = begin_call(c, "fmi2GetFMUstate");
-    fmi2FMUstate fresh = NULL;
-    fmi2Status st;
-    if (s == NULL)
-        return fmi2Error;
     if (FMUstate == NULL) {
-        shim_log(s, fmi2Error, "fmi2GetFMUstate: FMUstate is a NULL pointer");
-        return fmi2Error;
+        shim_log(s, fmi2Error, "%s: FMUstate is a NULL pointer", fn);
+        return 0;
     }
     if (*FMUstate != NULL && state_index(s, *FMUstate) < 0) {
-        shim_log(s, fmi2Error, "fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this "
-                 "instance");
-        return fmi2Error;
+        shim_log(s, fmi2Error, "%s: *FMUstate is neither NULL nor a state of this instance", fn);
+        return 0;
     }
-    st = end_call(s, g_inner.GetFMUstate(s->inner, &fresh), "fmi2GetFMUstate");
+    return 1;
+}
+
+/* the inner made `fresh` with status st: hand it out, or drop it on failure */
+static fmi2Status finish_new_state(ShimInstance *s, fmi2Status st, fmi2FMUstate fresh,
+                                   fmi2FMUstate *FMUstate, const char *fn)
+{
     if (fresh == NULL)
         return st > fmi2Error ? st : fmi2Error;
     if (st >= fmi2Error) {
@@ -1525,7 +1526,18 @@ SHIM_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
             g_inner.FreeFMUstate(s->inner, &fresh);
         return st;
     }
-    return adopt_state(s, fresh, FMUstate, "fmi2GetFMUstate") == fmi2OK ? st : fmi2Error;
+    return adopt_state(s, fresh, FMUstate, fn) == fmi2OK ? st : fmi2Error;
+}
+
+SHIM_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    ShimInstance *s = begin_call(c, "fmi2GetFMUstate");
+    fmi2FMUstate fresh = NULL;
+    fmi2Status st;
+    if (s == NULL || !check_target(s, FMUstate, "fmi2GetFMUstate"))
+        return fmi2Error;
+    st = end_call(s, g_inner.GetFMUstate(s->inner, &fresh), "fmi2GetFMUstate");
+    return finish_new_state(s, st, fresh, FMUstate, "fmi2GetFMUstate");
 }
 
 SHIM_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
@@ -1629,17 +1641,8 @@ SHIM_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c,
     uint32_t crc = 0;
     fmi2Status st;
     int i;
-    if (s == NULL)
+    if (s == NULL || !check_target(s, FMUstate, "fmi2DeSerializeFMUstate"))
         return fmi2Error;
-    if (FMUstate == NULL) {
-        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: FMUstate is a NULL pointer");
-        return fmi2Error;
-    }
-    if (*FMUstate != NULL && state_index(s, *FMUstate) < 0) {
-        shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: *FMUstate is neither NULL nor a state "
-                 "of this instance");
-        return fmi2Error;
-    }
     if (serializedState == NULL || size < STATE_HEADER || memcmp(in, STATE_MAGIC, 8) != 0) {
         shim_log(s, fmi2Error, "fmi2DeSerializeFMUstate: %zu bytes that are not an FMU state "
                  "serialized by this FMU (fmi2SerializeFMUstate)", serializedState ? size : 0);
@@ -1664,14 +1667,7 @@ SHIM_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c,
     }
     st = end_call(s, g_inner.DeSerializeFMUstate(s->inner, serializedState + STATE_HEADER,
                                                  (size_t)len, &fresh), "fmi2DeSerializeFMUstate");
-    if (fresh == NULL)
-        return st > fmi2Error ? st : fmi2Error;
-    if (st >= fmi2Error) {
-        if (!s->dead)
-            g_inner.FreeFMUstate(s->inner, &fresh);
-        return st;
-    }
-    return adopt_state(s, fresh, FMUstate, "fmi2DeSerializeFMUstate") == fmi2OK ? st : fmi2Error;
+    return finish_new_state(s, st, fresh, FMUstate, "fmi2DeSerializeFMUstate");
 }
 
 SHIM_EXPORT fmi2Status fmi2GetDirectionalDerivative(

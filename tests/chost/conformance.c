@@ -25,20 +25,7 @@
 #include <string.h>
 #pragma GCC diagnostic ignored "-Wformat-truncation"
 
-typedef void *fmi2Component;
-typedef void *fmi2FMUstate;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Boolean;
-typedef int fmi2Status;
-typedef void (*Logger)(void *, const char *, fmi2Status, const char *, const char *, ...);
-typedef struct {
-    Logger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, fmi2Status);
-    void *componentEnvironment;
-} Callbacks;
+#include "fmi2_host.h"
 
 typedef struct {
     fmi2Component (*instantiate)(const char *, int, const char *, const char *, const Callbacks *,

@@ -10,19 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef void *fmi2Component;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Boolean;
-typedef int fmi2Status;
-typedef void (*Logger)(void *, const char *, fmi2Status, const char *, const char *, ...);
-typedef struct {
-    Logger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(void *, fmi2Status);
-    void *componentEnvironment;
-} Callbacks;
+#include "fmi2_host.h"
 
 static void logger(void *env, const char *name, fmi2Status status, const char *category,
                    const char *message, ...)
@@ -37,14 +25,6 @@ static void logger(void *env, const char *name, fmi2Status status, const char *c
     fprintf(stderr, "\n");
 }
 
-typedef fmi2Component (*InstantiateFn)(const char *, int, const char *, const char *,
-                                       const Callbacks *, fmi2Boolean, fmi2Boolean);
-typedef fmi2Status (*SetupFn)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
-typedef fmi2Status (*ModeFn)(fmi2Component);
-typedef fmi2Status (*SetRealFn)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
-typedef fmi2Status (*GetRealFn)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
-typedef fmi2Status (*DoStepFn)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
-typedef void (*FreeFn)(fmi2Component);
 
 #define LOAD(var, type, name)                                                    \
     type var;                                                                    \
