@@ -146,7 +146,7 @@ def host_requirements(spec: FmuSpec, bundled: list[dict]) -> dict:
         "fmu": spec.name,
         "python": {"implementation": "CPython", "minimum": PY_MIN, "maximum": PY_MAX,
                    "tested": list(TESTED_PYTHONS),
-                   "shared_library": "C/C++ hosts: libpython3.X.so.1.0 of that Python "
+                   "shared_library": "libpython3.X.so.1.0 of that Python, for C/C++ hosts "
                                      "(Debian: libpython3.X; source builds: --enable-shared)"},
         "host_packages": packages,
         "pip": f"pip install -r requirements.txt  ({' '.join(spec.requirements)})",
