@@ -12,6 +12,9 @@ pythonfmu's and Python's own classes. Everything FMI lives here:
 
 * variables generated from the model's ``VARIABLES`` table, with units, ranges and
   InitialUnknowns completed in the modelDescription (``model_description.py``);
+* the FMI 2.0 state machine in one table (``states.py``): a call in a state that does
+  not allow it is logged as an error naming the call and the state (fmi2Error through
+  the status shim) and changes nothing; so is fmi2DoStep past a defined stopTime;
 * values are checked when they are set: a refused parameter or input is not applied
   and is logged with status fmi2Error naming the variable and the value; the status
   shim (fmi_shim/status_shim.c) makes that call return fmi2Error;
@@ -24,6 +27,7 @@ pythonfmu's and Python's own classes. Everything FMI lives here:
 """
 from __future__ import annotations
 
+import json
 import math
 import traceback
 
@@ -31,7 +35,7 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2
 from pythonfmu.enums import Fmi2Status
 
 from ..models.errors import ParameterError
-from . import fault, model_description
+from . import fault, model_description, states
 from .variables import normalise
 
 _TYPES = {"real": Real, "integer": Integer, "string": String, "boolean": Boolean}
@@ -41,6 +45,26 @@ _VARIABILITY = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunab
                 "continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete}
 _DEFAULTS = {"real": math.nan, "integer": 0, "string": "", "boolean": False}
 _CAST = {"real": float, "integer": int, "string": str, "boolean": bool}
+
+
+_INVALID = "invalid serialized FMU state"
+
+
+_STATE_KEYS = ("values", "model", "phase", "start_time", "stop_time", "initial_outputs")
+
+
+def _state_problem(state):
+    """None if ``state`` looks like a snapshot of ours, else what is wrong with it."""
+    if not isinstance(state, dict):
+        return f"the FMU state is not one this FMU made ({type(state).__name__})"
+    if _INVALID in state:
+        return state[_INVALID]
+    missing = [k for k in _STATE_KEYS if k not in state]
+    if missing:
+        return f"the FMU state is not one this FMU made (no {', '.join(missing)})"
+    if state["phase"] not in states.STATES:
+        return f"the FMU state has an unknown phase {state['phase']!r}"
+    return None
 
 
 def escape_percent(text: str) -> str:
@@ -80,8 +104,9 @@ class _SlaveMethods:
         fault.defaults(self.model)
         self.specs = normalise(fault.table(model_class), model_class.__name__)
         self._spec_by_name = {s.name: s for s in self.specs}
-        self._phase = "instantiated"  # -> "initialization" -> "stepping" | "failed"
+        self._phase = states.INSTANTIATED  # FMI 2.0 4.2.4, see states.py
         self._start_time = 0.0
+        self._stop_time = None  # defined by fmi2SetupExperiment, else None
         self._initial_outputs = False
         self._warned = set()
         self._inputs_changed = False
@@ -114,19 +139,19 @@ class _SlaveMethods:
             self._refuse(spec.name, value, reason)
             return
         if spec.kind == "parameter":
-            if self._phase in ("stepping", "failed") and spec.variability == "fixed":
+            if self._phase not in states.FIXED_SETTABLE and spec.variability == "fixed":
                 self._refuse(spec.name, value, "is a fixed parameter: it can only be set before "
                                                "initialization ends")
                 return
             previous = getattr(self.model, spec.name)
             setattr(self.model, spec.name, value)
             error = self._validation_error()
-            if error is not None and (error.name == spec.name or self._phase == "stepping"):
+            if error is not None and (error.name == spec.name or self._phase == states.STEP_COMPLETE):
                 setattr(self.model, spec.name, previous)
                 self._validation_error()  # restore the derived quantities
                 self._refuse(error.name, error.value, error.reason)
                 return
-            if self._phase == "stepping" and hasattr(self.model, "on_parameters_changed"):
+            if self._phase == states.STEP_COMPLETE and hasattr(self.model, "on_parameters_changed"):
                 self.model.on_parameters_changed()
         else:
             setattr(self.model, spec.name, value)
@@ -159,17 +184,31 @@ class _SlaveMethods:
         except ParameterError as error:
             self.log_error(f"{self.instance_name}: {what}: {error}")
         except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
-            self._phase = "failed" if self._phase == "stepping" else self._phase
+            self._phase = states.ERROR if self._phase == states.STEP_COMPLETE else self._phase
             self.log_error(f"{self.instance_name}: {what} failed:\n{traceback.format_exc()}")
         return failure
 
     # ------------------------------------------------------------------ FMI calls
+    def _allowed(self, call: str) -> bool:
+        """The one check of the FMI 2.0 state machine (states.ALLOWED); a refused call is
+        logged as an error and has no effect."""
+        reason = states.refusal(call, self._phase)
+        if reason is None or getattr(self, "_describing", False):
+            return True
+        self.log_error(f"{self.instance_name}: {reason}: refused, nothing changed")
+        return False
+
     def setup_experiment(self, start_time=0.0, stop_time=None, tolerance=None):
+        if not self._allowed("fmi2SetupExperiment"):
+            return
         self._start_time = float(start_time)
+        self._stop_time = None if stop_time is None else float(stop_time)
         self._initial_outputs = False
 
     def enter_initialization_mode(self):
-        self._phase = "initialization"
+        if not self._allowed("fmi2EnterInitializationMode"):
+            return
+        self._phase = states.INITIALIZATION
         self._initial_outputs = False  # outputs not yet computed for the current values
 
     def _compute_initial_outputs(self):
@@ -185,27 +224,41 @@ class _SlaveMethods:
             pass
 
     def exit_initialization_mode(self):
+        if not self._allowed("fmi2ExitInitializationMode"):
+            return
+
         def initialize():
             if not self._initial_outputs:
                 self.model.initialize(self._start_time)
             self._initial_outputs = False
-            self._phase = "stepping"
+            self._phase = states.STEP_COMPLETE
             for warning in getattr(self.model, "warnings", lambda: [])():
                 self.log_warning(f"{self.instance_name}: {warning}")
         self._guarded("exit_initialization_mode", initialize)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        if self._phase != "stepping":
-            self.log_error(f"{self.instance_name}: do_step refused: the instance is "
-                           f"{'failed after an earlier error' if self._phase == 'failed' else 'not initialized'}")
-            return False
+        # A refused step returns True with an error logged: the status shim makes the call
+        # fmi2Error all the same, but pythonfmu 0.7.0's fmi2DoStep latches
+        # fmi2GetBooleanStatus(fmi2Terminated) = true for the rest of the instance's life
+        # (fmi2Reset included) whenever do_step returns False (measured: a discarded step,
+        # then fmi2Reset and a successful step, still reads true). A step that was
+        # attempted and failed returns False (fmi2Discard without the shim).
+        if not self._allowed("fmi2DoStep"):
+            return True
         if not (step_size > 0.0 and math.isfinite(step_size) and math.isfinite(current_time)):
-            self.log_error(f"{self.instance_name}: do_step refused: communication step "
-                           f"{step_size!r} at t = {current_time!r} must be finite and > 0")
-            return False
+            self.log_error(f"{self.instance_name}: fmi2DoStep refused: communication step "
+                           f"{step_size!r} at t = {current_time!r} must be finite and > 0; nothing changed")
+            return True
+        if states.past_stop_time(current_time + step_size, self._stop_time):
+            self.log_error(f"{self.instance_name}: fmi2DoStep refused: the step from t = {current_time!r} s "
+                           f"by {step_size!r} s ends past the stopTime {self._stop_time!r} s given to "
+                           f"fmi2SetupExperiment (FMI 2.0 section 2.1.6); nothing changed")
+            return True
 
         if self.model.fault_time >= 0.0 and fault.due(self.model, current_time):
-            return fault.strike(self.model, self.instance_name, current_time, self.log_error)
+            result = fault.strike(self.model, self.instance_name, current_time, self.log_error)
+            self._phase = states.ERROR if self.model.fault_kind == "error" else states.STEP_FAILED
+            return result
         try:
             check = self._step_warning
             warning = check(step_size) if check is not None else None
@@ -215,20 +268,24 @@ class _SlaveMethods:
             self.model.advance(current_time, step_size)
             return True
         except ParameterError as error:
+            self._phase = states.ERROR
             self.log_error(f"{self.instance_name}: do_step at t = {current_time!r}: {error}")
         except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
-            self._phase = "failed"
+            self._phase = states.ERROR
             self.log_error(f"{self.instance_name}: do_step at t = {current_time!r} failed:\n"
                            f"{traceback.format_exc()}")
         return False
 
     def terminate(self):
-        self._phase = "terminated"
+        if self._allowed("fmi2Terminate"):
+            self._phase = states.TERMINATED
 
     # One Python call per FMI call; a wrong value reference or type is logged as an error
     # (pythonfmu's own methods raise, and an exception here would become fmi2Fatal).
     def _get(self, kind, vrs):
-        if self._phase == "initialization" and not self._initial_outputs:
+        if not self._allowed(f"fmi2Get{kind.capitalize()}"):
+            return [_DEFAULTS[kind]] * len(vrs)
+        if self._phase == states.INITIALIZATION and not self._initial_outputs:
             self._compute_initial_outputs()
         specs, model, cast = self._by_vr[kind], self.model, _CAST[kind]
         try:
@@ -254,7 +311,9 @@ class _SlaveMethods:
         return self._get("string", vrs)
 
     def _put(self, kind, vrs, values):
-        if self._phase == "initialization":
+        if not self._allowed(f"fmi2Set{kind.capitalize()}"):
+            return
+        if self._phase == states.INITIALIZATION:
             self._initial_outputs = False
         specs = self._by_vr[kind]
         for vr, value in zip(vrs, values):
@@ -275,7 +334,7 @@ class _SlaveMethods:
             except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
                 self.log_error(f"{self.instance_name}: set{kind.capitalize()} {spec.name} failed:\n"
                                f"{traceback.format_exc()}")
-        if self._inputs_changed and self._phase == "stepping" and hasattr(self.model, "refresh_outputs"):
+        if self._inputs_changed and self._phase == states.STEP_COMPLETE and hasattr(self.model, "refresh_outputs"):
             self._guarded("refresh outputs after set" + kind.capitalize(), self.model.refresh_outputs)
         self._inputs_changed = False
 
@@ -292,25 +351,71 @@ class _SlaveMethods:
         self._put("string", vrs, values)
 
     # ------------------------------------------------------------------ FMU state
+    # FMI 2.0 2.1.8 and the 4.2.4 table: fmi2GetFMUstate / fmi2SetFMUstate in every state
+    # of a living instance, before and during initialization too. Before the model is
+    # initialized it has no internal state: the snapshot then holds the values and the
+    # phase, and restoring it leaves the model to be initialized again.
+    def _model_initialized(self) -> bool:
+        return self._phase not in (states.INSTANTIATED, states.INITIALIZATION) or (
+            self._phase == states.INITIALIZATION and self._initial_outputs)
+
     def _get_fmu_state(self):
         def snapshot():
             values = {s.name: getattr(self.model, s.name) for s in self.specs
                       if s.kind in ("parameter", "input")}
-            return {"values": values, "model": self.model.get_state(), "phase": self._phase,
-                    "start_time": self._start_time}
-        return self._guarded("getFMUstate", snapshot, failure={})
+            built = self._model_initialized()
+            return {"values": values, "model": self.model.get_state() if built else None,
+                    "phase": self._phase, "start_time": self._start_time, "stop_time": self._stop_time,
+                    "initial_outputs": self._initial_outputs and built}
+        return self._guarded("fmi2GetFMUstate", snapshot, failure={})
 
     def _set_fmu_state(self, state):
+        problem = _state_problem(state)
+        if problem:
+            self.log_error(f"{self.instance_name}: fmi2SetFMUstate refused: {problem}; nothing changed")
+            return
+
         def restore():
-            for name, value in state["values"].items():
-                setattr(self.model, name, value)
-            self.model.set_state(state["model"])
+            model_state = state["model"]
+            before = {name: getattr(self.model, name) for name in state["values"]}
+            try:
+                for name, value in state["values"].items():
+                    setattr(self.model, name, value)
+                if model_state is not None:
+                    self.model.set_state(model_state)
+            except Exception:
+                for name, value in before.items():
+                    setattr(self.model, name, value)
+                raise
             self._phase = state["phase"]
             self._start_time = state["start_time"]
-        self._guarded("setFMUstate", restore)
+            self._stop_time = state["stop_time"]
+            self._initial_outputs = state["initial_outputs"]
+        self._guarded("fmi2SetFMUstate", restore)
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes):
+        """fmi2DeSerializeFMUstate: pythonfmu 0.7.0 calls this on the class (no instance to
+        log to) and turns an exception into fmi2Fatal, which loses the instance (measured:
+        garbage bytes -> fmi2Fatal). Bytes that are not a state become a marker that
+        fmi2SetFMUstate refuses with fmi2Error, naming the problem; the instance stays usable."""
+        try:
+            state = json.loads(bytes(data).decode("utf-8"))
+        except Exception as error:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            return {_INVALID: f"the serialized FMU state is not one this FMU wrote ({type(error).__name__}: "
+                              f"{error}; {len(data)} bytes)"}
+        if not isinstance(state, dict):
+            return {_INVALID: f"the serialized FMU state is not one this FMU wrote (a JSON {type(state).__name__})"}
+        return state
 
     # ------------------------------------------------------------------ modelDescription
     def to_xml(self, model_options=dict()):
-        root = Fmi2Slave.to_xml(self, model_options)
+        # build time only: pythonfmu reads the start values through get_real & co. on a
+        # freshly instantiated slave, a state in which an FMI host may not read values
+        self._describing = True
+        try:
+            root = Fmi2Slave.to_xml(self, model_options)
+        finally:
+            self._describing = False
         return model_description.complete(root, self.specs,
                                           getattr(self.model, "DIRECT_FEEDTHROUGH", None))
