@@ -59,6 +59,8 @@ ACTIONS = tuple(ALLOWED)
 # table's "error" column): what an FMU does with any other call after an error is undefined
 AFTER_ERROR = frozenset(a for a, states in ALLOWED.items() if ERROR in states)
 
+STATUS_INQUIRIES = ("GetBooleanStatusTerminated", "GetRealStatusLastSuccessfulTime")
+
 REQUIRED = "required by the standard"
 UNDEFINED = "undefined by the standard"
 
@@ -116,6 +118,8 @@ class Model:
             return True, UNDEFINED  # 2.1.6: fmi2SetupExperiment must come first
         if action == "DoStep" and self.allowed(action):
             return True, UNDEFINED  # a step may fail for the model's own reasons
+        if action in STATUS_INQUIRIES and self.allowed(action):
+            return True, UNDEFINED  # 4.2.3: an FMU need not provide every status kind
         if self.tainted:
             if action in AFTER_ERROR and self.allowed(action) and action in (
                     "Reset", "FreeInstance", "GetFMUstate", "SetFMUstate", "FreeFMUstate"):

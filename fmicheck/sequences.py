@@ -29,10 +29,11 @@ REACH = {
     rules.INSTANTIATED: [],
     rules.INITIALIZATION: ["SetupExperiment", "EnterInitializationMode"],
     rules.STEP_COMPLETE: ["SetupExperiment", "EnterInitializationMode", "ExitInitializationMode", "DoStep"],
-    rules.STEP_FAILED: ["SetupExperiment", "EnterInitializationMode", "ExitInitializationMode", "DoStep"],
+    rules.STEP_FAILED: ["SetupExperiment", "EnterInitializationMode", "ExitInitializationMode",
+                        "DoStep:expect-failure"],
     rules.TERMINATED: ["SetupExperiment", "EnterInitializationMode", "ExitInitializationMode", "DoStep",
                        "Terminate"],
-    rules.ERROR: ["SetupExperiment", "EnterInitializationMode", "ExitInitializationMode", "DoStep"],
+    rules.ERROR: ["SetupExperiment", "EnterInitializationMode", "ExitInitializationMode", "DoStep:expect-failure"],
 }
 
 SETUP = ["SetupExperiment", "EnterInitializationMode", "ExitInitializationMode"]
@@ -179,7 +180,11 @@ def judge(fmu, names, runs, records, rc) -> Report:
                               status=status, expected="accept" if expect else "refuse", ok=True,
                               strength=strength, section=rules.section(action),
                               messages=record.get("messages", []))
-            if expect and not accepted:
+            if action.endswith(":expect-failure"):  # the recipe's step, meant to fail
+                verdict.expected = "fail"
+                if status not in (2, 3):
+                    verdict.ok, verdict.finding = False, "the step meant to fail (state recipe) did not"
+            elif expect and not accepted:
                 verdict.ok, verdict.finding = False, "legal call refused"
             elif not expect and accepted:
                 verdict.ok, verdict.finding = False, "forbidden call accepted"

@@ -7,7 +7,7 @@ from __future__ import annotations
 from xml.etree.ElementTree import Element, SubElement
 
 from .units import UNITS
-from .variables import VariableSpec
+from .variables import SpecError, VariableSpec
 
 
 def _unit_definitions(used: set[str]) -> Element:
@@ -24,10 +24,13 @@ def _unit_definitions(used: set[str]) -> Element:
     return node
 
 
-def complete(root: Element, specs: list[VariableSpec], feedthrough=None) -> Element:
+def complete(root: Element, specs: list[VariableSpec], feedthrough=None, initial=None) -> Element:
     """Add units, ranges, output dependencies and InitialUnknowns to a pythonfmu
     modelDescription tree. ``feedthrough``: {output: [inputs it depends on directly]}
-    (outputs not named depend on no input); None: leave dependencies undeclared."""
+    (outputs not named depend on no input); ``initial``: {initial unknown: [parameters and
+    inputs it depends on at initialization]} (FMI 2.0 section 2.2.8); None: leave the
+    dependencies undeclared (= depends on every known). Every declared dependency has
+    dependenciesKind "dependent" (no claim of linearity)."""
     by_name = {s.name: s for s in specs}
     variables = root.find("ModelVariables")
     used_units = set()
@@ -64,10 +67,28 @@ def complete(root: Element, specs: list[VariableSpec], feedthrough=None) -> Elem
         names = {i: n for n, i in index_of.items()}
         for unknown in structure.findall("Outputs/Unknown"):
             output = names[int(unknown.get("index"))]
-            inputs = feedthrough.get(output, [])
-            unknown.set("dependencies", " ".join(str(index_of[i]) for i in inputs))
+            _declare(unknown, feedthrough.get(output, []), index_of, f"output {output}")
     if initial_unknowns:
+        index_of = {sv.get("name"): i for i, sv in enumerate(variables.findall("ScalarVariable"), start=1)}
+        names = {i: n for n, i in index_of.items()}
+        knowns = {s.name for s in specs if s.kind in ("parameter", "input")}
         node = SubElement(structure, "InitialUnknowns")
-        for index in initial_unknowns:
-            SubElement(node, "Unknown", {"index": str(index)})
+        for index in sorted(initial_unknowns):
+            unknown = SubElement(node, "Unknown", {"index": str(index)})
+            if initial is not None:
+                name = names[index]
+                if name not in initial:
+                    raise SpecError(f"INITIAL_DEPENDENCIES has no entry for the initial unknown {name!r}")
+                deps = initial[name]
+                stray = [d for d in deps if d not in knowns]
+                if stray:
+                    raise SpecError(f"INITIAL_DEPENDENCIES[{name!r}] names {stray}, which are not "
+                                    f"parameters or inputs")
+                _declare(unknown, deps, index_of, f"initial unknown {name}")
     return root
+
+
+def _declare(unknown: Element, names, index_of: dict, what: str) -> None:
+    indices = sorted({index_of[n] for n in names})
+    unknown.set("dependencies", " ".join(str(i) for i in indices))
+    unknown.set("dependenciesKind", " ".join("dependent" for _ in indices))

@@ -418,4 +418,5 @@ class _SlaveMethods:
         finally:
             self._describing = False
         return model_description.complete(root, self.specs,
-                                          getattr(self.model, "DIRECT_FEEDTHROUGH", None))
+                                          getattr(self.model, "DIRECT_FEEDTHROUGH", None),
+                                          getattr(self.model, "INITIAL_DEPENDENCIES", None))

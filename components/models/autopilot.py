@@ -95,6 +95,29 @@ class NfadAutopilot:
 
     DIRECT_FEEDTHROUGH: dict = {}  # the order is held; no output follows an input directly
 
+    # What each output and calculated parameter depends on at initialization (FMI 2.0
+    # ModelStructure/InitialUnknowns): the first steering instant is at the start time, so
+    # the order and the gains there follow the inputs, the design and the fuzzy schedule;
+    # the integral starts at zero (ki only through the scheduled ki_effective).
+    _DESIGN = ["mode", "gain_source", "design_K", "fuzzy_resolution", "fuzzy_scaling", "derivative_source",
+               "error_quantization", "rate_quantization", "w1", "heading_setpoint", "heading_measured", "yaw_rate"]
+    _PID = _DESIGN + ["design_T", "kp", "kd", "rho", "fuzzy_kp_authority", "fuzzy_kd_authority"]
+    _ORDER = _PID + ["w2", "rudder_limit"]  # decoration h(u) and the rudder limit after the PID
+    INITIAL_DEPENDENCIES = {
+        "kp_effective": _DESIGN + ["kp", "rho", "fuzzy_kp_authority"],
+        "ki_effective": _DESIGN + ["ki", "epsilon", "fuzzy_ki_authority"],
+        "kd_effective": _DESIGN + ["design_T", "kd", "fuzzy_kd_authority"],
+        "pid_output": _PID,
+        "rudder_order": _ORDER,
+        "energy_J": _ORDER,
+        "rudder_travel": _ORDER,
+        "rudder_order_changes": ["heading_setpoint", "heading_measured", "yaw_rate"],  # 0 or 1 at t0
+        "heading_error": ["heading_setpoint", "heading_measured"],
+        "steering_operations": [],
+        "late_steering_instants": [],
+        "rudder_order_integral_sq": [],
+    }
+
     VARIABLES = [
         # --- parameters
         _p("mode", "string", "", "nfad",

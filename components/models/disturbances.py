@@ -216,6 +216,8 @@ class Disturbances:
     # every output is computed at the end of a step from the heading held over it: no
     # output depends directly on the input (no algebraic loop with the ship plant)
     DIRECT_FEEDTHROUGH: dict = {}
+    INITIAL_DEPENDENCIES = None  # set below, from the groups of the module
+
 
     def step_warning(self, h: float):
         """A host step longer than a noise sample time changes what a plant sees."""
@@ -420,3 +422,39 @@ class Disturbances:
             self._spectral.set_state(state["spectral"])
         for name, val in state["outputs"].items():
             setattr(self, name, float(val))
+
+
+# What each output depends on at initialization (FMI 2.0 ModelStructure/InitialUnknowns):
+# initialize() evaluates every model at the start time with the heading input (eq. 23-36).
+_WIND_TRUE = ["wind_speed", "wind_direction"]
+_WIND_RELATIVE = _WIND_TRUE + ["heading", "ship_speed"]
+_N_DELTA = ["rudder_area", "rudder_moment_constant", "ship_speed", "rho_water", "ship_length"]  # eq. 36 (k = 0.375 rho L by default)
+_GUST = ["gust_covariance", "gust_sample_time", "gust_seed", "seed"]
+_WIND_RUDDER = ["wind_model", "wind_equivalent_rudder", "lateral_windage_area", "rho_air", "ship_length"] \
+    + _WIND_RELATIVE + _GUST + _N_DELTA
+_WAVES = ["wave_model", "wave_spectrum", "sea_state", "significant_wave_height", "wind_speed",
+          "wave_components", "wave_seed", "seed"]
+_WAVE_MOMENT = _WAVES + ["wave_direction", "heading", "rho_water", "ship_length", "ship_breadth", "ship_draft"]
+_CURRENT = ["current_speed", "current_direction"]
+_CURRENT_MOMENT = _CURRENT + ["heading", "rho_water", "ship_length", "ship_draft"]
+Disturbances.INITIAL_DEPENDENCIES = {
+    "true_wind_speed": ["wind_speed"],
+    "true_wind_direction": ["wind_direction"],
+    "relative_wind_speed": _WIND_RELATIVE,
+    "relative_wind_angle": _WIND_RELATIVE,
+    "wind_force_x": ["wind_model", "frontal_windage_area", "rho_air"] + _WIND_RELATIVE,
+    "wind_force_y": ["wind_model", "lateral_windage_area", "rho_air"] + _WIND_RELATIVE,
+    "wind_yaw_moment": _WIND_RUDDER + ["rho_water"],
+    "wind_rudder": _WIND_RUDDER,
+    "wave_elevation": _WAVES,
+    "wave_yaw_moment": _WAVE_MOMENT,
+    "wave_rudder": _WAVE_MOMENT + _N_DELTA,
+    "heading_disturbance": [],  # the wave filter starts at rest: 0 at the start time (eq. 54)
+    "current_velocity_north": _CURRENT,
+    "current_velocity_east": _CURRENT,
+    "current_force_x": _CURRENT + ["heading", "rho_water", "ship_breadth", "ship_draft"],
+    "current_force_y": _CURRENT_MOMENT,
+    "current_yaw_moment": _CURRENT_MOMENT,
+    "current_rudder": _CURRENT_MOMENT + _N_DELTA,
+    "disturbance_rudder": _WIND_RUDDER + _WAVE_MOMENT + _CURRENT_MOMENT + _N_DELTA + ["current_moment_in_rudder"],
+}

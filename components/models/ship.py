@@ -143,6 +143,26 @@ VARIABLES = [
 # output depends on the state only.
 DIRECT_FEEDTHROUGH = {"heading_measured": ["heading_disturbance"], "rudder_rate": ["rudder_order"]}
 
+# What each output and calculated parameter depends on at initialization (FMI 2.0
+# ModelStructure/InitialUnknowns): the parameters and inputs that initialize() reads for it.
+_KT = ["kt_source", "ship_preset", "length", "breadth", "draft", "block_coefficient", "displacement",
+       "xc", "rudder_area", "speed"]
+INITIAL_DEPENDENCIES = {
+    "heading": ["initial_heading"],
+    "heading_measured": ["initial_heading", "heading_disturbance"],
+    "yaw_rate": ["initial_yaw_rate"],
+    "rudder_angle": ["initial_rudder_angle"],
+    "rudder_rate": ["initial_rudder_angle", "rudder_order", "rudder_limit", "rudder_rate_limit",
+                    "servo_time_constant"],  # steering gear at t0
+    "sway_velocity": [],
+    "position_north": ["initial_north"],
+    "position_east": ["initial_east"],
+    "nomoto_K": ["K"] + _KT,
+    "nomoto_T": ["T"] + _KT,
+    "linearised_K": ["K", "alpha", "nonlinear_term", "plant_model"] + _KT,
+    "linearised_T": ["K", "T", "alpha", "nonlinear_term", "plant_model"] + _KT,
+}
+
 _PARTICULARS = ("length", "breadth", "draft", "block_coefficient", "displacement", "xc",
                 "rudder_area", "speed")
 
@@ -152,6 +172,7 @@ class ShipPlant:
 
     VARIABLES = VARIABLES
     DIRECT_FEEDTHROUGH = DIRECT_FEEDTHROUGH
+    INITIAL_DEPENDENCIES = INITIAL_DEPENDENCIES
 
     def __init__(self):
         for v in VARIABLES:
