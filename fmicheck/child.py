@@ -21,7 +21,16 @@ def main() -> int:
 
     for run, spec in enumerate(job["runs"]):
         try:
-            driver = Driver(job["fmu"], spec.get("start_values"), logging_on=job.get("logging", False))
+            unzip = None
+            if spec.get("unzip_under"):  # extract under a folder of this name (e.g. non-ASCII)
+                import tempfile
+                from pathlib import Path
+                unzip = Path(tempfile.mkdtemp()) / spec["unzip_under"]
+                import fmpy
+                fmpy.extract(job["fmu"], str(unzip))
+            driver = Driver(job["fmu"], spec.get("start_values"), logging_on=job.get("logging", False),
+                            unzip_dir=unzip, instance_name=spec.get("instance_name", "fmicheck"),
+                            resource_form=spec.get("resource_form", "file:///"))
         except Exception as error:  # noqa: BLE001 - reported to the parent as "cannot load"
             emit(dict(run=run, load_error=f"{type(error).__name__}: {error}"))
             return 2

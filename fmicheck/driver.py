@@ -36,6 +36,18 @@ def _cast(vtype: str, text):
     return ("" if text is None else str(text)).encode("utf-8")
 
 
+def resource_location(folder: Path, form):
+    """The URI of ``folder`` in one of the forms FMI 2.0 (2.1.5) and RFC 8089 allow."""
+    if form is None:
+        return None
+    uri = folder.resolve().as_uri()  # file:///abs/path, non-ASCII percent-encoded as UTF-8
+    path = uri[len("file://"):]
+    forms = {"file:///": uri, "file:/": "file:" + path, "file://localhost/": "file://localhost" + path}
+    if form not in forms:
+        raise ValueError(f"unknown resource location form {form!r}: one of {', '.join(forms)}")
+    return forms[form]
+
+
 class Variables:
     """The variables of a modelDescription that the actions use, grouped by role."""
 
@@ -64,7 +76,11 @@ class Variables:
 class Driver:
     """One instance of one FMU; ``do(action)`` -> a record (dict) of what happened."""
 
-    def __init__(self, fmu_path, start_values=None, logging_on=False, step_size=None, unzip_dir=None):
+    def __init__(self, fmu_path, start_values=None, logging_on=False, step_size=None, unzip_dir=None,
+                 instance_name="fmicheck", resource_form="file:///"):
+        """``instance_name`` None passes NULL; ``resource_form`` is how the resources folder
+        is written (FMI 2.0 2.1.5, RFC 8089): "file:///" (fmpy's form, percent-encoded),
+        "file:/", "file://localhost/", or None for a NULL resourceLocation."""
         self.md = fmpy.read_model_description(str(fmu_path))
         if self.md.coSimulation is None:
             raise ValueError(f"{fmu_path}: not a co-simulation FMU")
@@ -86,8 +102,10 @@ class Driver:
         self.start = 0.0
         self._reset_context()
         self.snapshots: list[tuple[c_void_p, dict]] = []
-        self.c = self.lib.fmi2Instantiate(b"fmicheck", FMI2_CO_SIMULATION, self.md.guid.encode(),
-                                          (self.dir / "resources").as_uri().encode(),
+        self.resource_location = resource_location(self.dir / "resources", resource_form)
+        self.c = self.lib.fmi2Instantiate(None if instance_name is None else instance_name.encode(),
+                                          FMI2_CO_SIMULATION, self.md.guid.encode(),
+                                          None if self.resource_location is None else self.resource_location.encode(),
                                           byref(self.callbacks), 0, 1 if logging_on else 0)
         if not self.c:
             raise RuntimeError(f"{fmu_path}: fmi2Instantiate returned NULL: "
@@ -259,6 +277,13 @@ class Driver:
     def _do_SetFixedParameter(self, action, record):
         self._set_action(self.vars.fixed, record)
 
+    def _do_SetStringNotUtf8(self, action, record):
+        strings = [v for v in self.md.modelVariables if v.type == "String" and v.causality in ("parameter", "input")]
+        if strings:
+            vr = (fmi2ValueReference * 1)(strings[0].valueReference)
+            value = (fmi2String * 1)(b"\xc3\x28 not UTF-8 \xff")
+            record["status"] = self.lib.fmi2SetString(self.c, vr, 1, value)
+
     def _do_GetFMUstate(self, action, record):
         if not self.cs.canGetAndSetFMUstate:
             return
@@ -280,6 +305,7 @@ class Driver:
             return
         state, _ = self.snapshots.pop()
         record["status"] = self.lib.fmi2FreeFMUstate(self.c, byref(state))
+        record["pointer_nulled"] = not state.value  # FMI 2.0 2.1.8: *FMUstate = NULL
 
     def _do_SerializeRoundTrip(self, action, record):
         if not (self.snapshots and self.cs.canSerializeFMUstate):

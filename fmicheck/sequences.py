@@ -221,8 +221,11 @@ def run(fmu, sequences: dict, start_values=None, timeout=TIMEOUT, together=False
     its own child process unless ``together``."""
     runs, names = [], []
     for name, spec in sequences.items():
-        values, actions = spec if isinstance(spec, tuple) else (start_values, spec)
-        runs.append(dict(start_values=values or {}, actions=list(actions)))
+        if isinstance(spec, dict):  # a full run: start_values, actions, resource_form, ...
+            runs.append(dict(spec))
+        else:
+            values, actions = spec if isinstance(spec, tuple) else (start_values, spec)
+            runs.append(dict(start_values=values or {}, actions=list(actions)))
         names.append(name)
     report = Report(fmu=str(fmu))
     batches = [list(range(len(runs)))] if together else [[i] for i in range(len(runs))]
@@ -325,3 +328,46 @@ def random_sequences(fmu, count: int, seed: int, length: int = 25) -> dict:
 def check_random(fmu, count: int, seed: int, length: int = 25, timeout=TIMEOUT, start_values=None) -> Report:
     """``count`` random walks, each in its own child process."""
     return run(fmu, random_sequences(fmu, count, seed, length), start_values=start_values, timeout=timeout)
+
+
+# ---------------------------------------------------------------------- instantiation forms
+# FMI 2.0 2.1.5 (fmi2Instantiate, fmuResourceLocation "as URI according to RFC 3986") and
+# RFC 8089 (file URIs): every form below names the same folder and must work; a NULL name or
+# resource location must give NULL (with a message), never a crash.
+INSTANTIATION_FORMS = {
+    "file:/// (fmpy's form)": dict(resource_form="file:///"),
+    "file:/": dict(resource_form="file:/"),
+    "file://localhost/": dict(resource_form="file://localhost/"),
+    "file:/// under a non-ASCII folder (percent-encoded UTF-8)": dict(resource_form="file:///", unzip_under="Ålesund"),
+    "file:/ under a folder with a space": dict(resource_form="file:/", unzip_under="sea trials"),
+    "NULL resource location": dict(resource_form=None, expect_null=True),
+    "NULL instance name": dict(instance_name=None, expect_null=True),
+}
+_RUN_THROUGH = SETUP + ["DoStep", "Terminate", "FreeInstance"]
+
+
+def check_instantiation(fmu, forms=None, timeout=TIMEOUT) -> dict:
+    """{form: "ok" | "NULL, as required" | what went wrong}, each form in its own child."""
+    outcome = {}
+    for name, spec in (forms or INSTANTIATION_FORMS).items():
+        spec = dict(spec)
+        expect_null = spec.pop("expect_null", False)
+        run = dict(spec, start_values={}, actions=[] if expect_null else list(_RUN_THROUGH))
+        records, rc = run_child(fmu, [run], timeout=timeout)
+        load = [r["load_error"] for r in records if "load_error" in r]
+        statuses = [r["status"] for r in records if "action" in r]
+        done = any(r.get("done") for r in records)
+        if rc is None:
+            outcome[name] = "hang"
+        elif load:
+            outcome[name] = ("NULL, as required" if expect_null and "returned NULL" in load[0] and rc in (0, 2)
+                             else f"not instantiated: {load[0][:200]}")
+        elif rc not in (0,) or not done and not load:
+            outcome[name] = f"crash (exit status {rc})"
+        elif expect_null:
+            outcome[name] = "instantiated although the argument is NULL"
+        elif any(s is None or s > 1 for s in statuses):
+            outcome[name] = f"calls refused: statuses {statuses}"
+        else:
+            outcome[name] = "ok"
+    return outcome

@@ -86,8 +86,10 @@ def test_exception_in_the_model_is_logged_not_raised():
     [message] = errors(s)
     assert "do_step at t = 0.5 failed" in message and "ZeroDivisionError" in message
     assert "100%% broken %%s" in message  # escaped for pythonfmu's printf-style logger
-    assert s.do_step(1.0, 0.5) is False  # the instance is failed: no more stepping
-    assert "failed after an earlier error" in errors(s)[-1]
+    # FMI 2.0 4.2.4: after the failed step the slave is in state "error": no more stepping
+    # (refused with an error logged, which the status shim turns into fmi2Error)
+    s.do_step(1.0, 0.5)
+    assert "fmi2DoStep is not allowed in state error" in errors(s)[-1]
 
 
 def test_bad_values_are_refused_and_not_applied():
@@ -125,7 +127,8 @@ def test_initialization_error_is_logged():
     s.model.gain = -1.0  # bypassing the setter: exit_initialization_mode must catch it
     s.exit_initialization_mode()
     assert "exit_initialization_mode" in errors(s)[-1] and "gain" in errors(s)[-1]
-    assert s.do_step(0.0, 0.1) is False
+    s.do_step(0.0, 0.1)  # still in initialization mode: refused
+    assert "fmi2DoStep is not allowed in state initializationMode" in errors(s)[-1]
 
 
 def test_state_holds_values_and_model_state():
@@ -143,7 +146,13 @@ def test_state_holds_values_and_model_state():
     assert s.get_real([vr(s, "y")]) == after
 
 
-def test_non_positive_step_is_refused():
-    s = started()
-    assert s.do_step(0.0, 0.0) is False and "communication step" in errors(s)[-1]
-    assert s.do_step(0.0, -0.1) is False
+def test_non_positive_step_is_refused_with_an_error_and_changes_nothing():
+    s = started(gain=2.0)
+    s.set_real([vr(s, "u")], [1.0])
+    before = s.get_real([vr(s, "y")])
+    for step in (0.0, -0.1, float("nan")):
+        count = len(errors(s))
+        s.do_step(0.0, step)  # True: see the do_step comment on fmi2Terminated
+        assert len(errors(s)) == count + 1 and "communication step" in errors(s)[-1]
+    assert s.get_real([vr(s, "y")]) == before
+    s.do_step(0.0, 1.0)  # the instance still steps
