@@ -47,7 +47,28 @@ def render() -> str:
                 lines.append(f"| `{s.name}` | {s.type} | {s.unit or ''} | {_start(s)} | "
                              f"{s.fmi_variability} | {description} |")
             lines.append("")
+        lines += _dependencies(model, specs)
     return "\n".join(lines)
+
+
+def _dependencies(model, specs) -> list:
+    """ModelStructure as the modelDescription declares it (FMI 2.0 section 2.2.8)."""
+    direct = getattr(model, "DIRECT_FEEDTHROUGH", None) or {}
+    initial = getattr(model, "INITIAL_DEPENDENCIES", None)
+    if initial is None:
+        return []
+    lines = ["### Dependencies (ModelStructure)", "",
+             "Outputs: the inputs an output follows within a step (direct feedthrough). "
+             "InitialUnknowns: the parameters and inputs a value depends on in initialization "
+             "mode (each `dependenciesKind=\"dependent\"`; checked by perturbation in "
+             "tests/fmus/test_model_structure.py).", "",
+             "| unknown | direct feedthrough | at initialization |", "|---|---|---|"]
+    for s in specs:
+        if s.kind in ("output", "calculated"):
+            feed = ", ".join(f"`{n}`" for n in direct.get(s.name, [])) if s.kind == "output" else "(not an output)"
+            lines.append(f"| `{s.name}` | {feed or 'none'} | "
+                         f"{', '.join(f'`{n}`' for n in sorted(initial.get(s.name, []))) or 'none'} |")
+    return lines + [""]
 
 
 def main(argv) -> int:
