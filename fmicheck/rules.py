@@ -91,14 +91,12 @@ class Model:
         self.state = INSTANTIATED
         self.tainted = False
         self.experiment = False  # fmi2SetupExperiment called (2.1.6: before initialization)
-        self.stop_time = None
-        self.time = None
         self.last_step_ok = False
         self.snapshots: list[dict] = []  # FMU states held by the importer, newest last
 
     def copy_state(self) -> dict:
         return dict(state=self.state, tainted=self.tainted, experiment=self.experiment,
-                    stop_time=self.stop_time, time=self.time, last_step_ok=self.last_step_ok)
+                    last_step_ok=self.last_step_ok)
 
     def restore(self, snap: dict) -> None:
         for key, value in snap.items():
@@ -149,8 +147,7 @@ class Model:
         elif action == "Terminate":
             self.state = TERMINATED
         elif action == "Reset":
-            self.state, self.tainted, self.experiment = INSTANTIATED, False, False
-            self.stop_time, self.time, self.last_step_ok = None, None, False
+            self.state, self.tainted, self.experiment, self.last_step_ok = INSTANTIATED, False, False, False
         elif action == "SetFMUstate" and self.snapshots:
             self.restore(self.snapshots[-1])
         elif action == "GetFMUstate":

@@ -159,10 +159,11 @@ def judge(fmu, names, runs, records, rc) -> Report:
         report.sequences += 1
         model = rules.Model()
         lines = by_run.get(run, [])
-        pending = None
+        pending, load_error = None, None
         for record in lines:
             if "load_error" in record:
-                report.load_errors.append(record["load_error"])
+                load_error = record["load_error"]
+                report.load_errors.append(load_error)
                 continue
             if "starting" in record:
                 pending = record["starting"]
@@ -199,9 +200,12 @@ def judge(fmu, names, runs, records, rc) -> Report:
                 verdict.strength = rules.UNDEFINED
             report.verdicts.append(verdict)
             model.after(action, status, accepted)
-        crashed = pending is not None or (run == len(names) - 1 and not done) or (
-            not lines and not report.load_errors)
-        if crashed and not report.load_errors:
+        if load_error is not None:
+            break  # the child stops at an FMU it cannot instantiate: nothing more to judge
+        # the child died in the call it had started, or before this run began, or (last
+        # run) before it could say it was done
+        crashed = pending is not None or not lines or (run == len(names) - 1 and not done)
+        if crashed:
             what = "hang" if rc is None else "crash"
             report.verdicts.append(Verdict(sequence=name, index=report.calls, action=pending or "(start)",
                                            state=model.state, status=what, expected="no crash", ok=False,
@@ -303,8 +307,8 @@ def random_walk(md, seed: int, length: int = 25) -> list:
     candidates = [a for a in rules.ACTIONS if a != "FreeInstance" and applicable(md, a)]
     candidates.append("SetupExperiment:stop")
     actions = []
+    base = rules.base
     for _ in range(length):
-        base = lambda a: a.split(":")[0]  # noqa: E731
         allowed = [a for a in candidates if model.state in rules.ALLOWED[base(a)] and base(a) != "DoStepPastStopTime"]
         if model.tainted and rng.random() < 0.5:
             allowed = [a for a in ("Reset", "SetFMUstate") if a in candidates and (a != "SetFMUstate" or model.snapshots)]

@@ -67,7 +67,7 @@ def complete(root: Element, specs: list[VariableSpec], feedthrough=None, initial
         names = {i: n for n, i in index_of.items()}
         for unknown in structure.findall("Outputs/Unknown"):
             output = names[int(unknown.get("index"))]
-            _declare(unknown, feedthrough.get(output, []), index_of, f"output {output}")
+            _declare(unknown, feedthrough.get(output, []), index_of)
     if initial_unknowns:
         index_of = {sv.get("name"): i for i, sv in enumerate(variables.findall("ScalarVariable"), start=1)}
         names = {i: n for n, i in index_of.items()}
@@ -84,11 +84,11 @@ def complete(root: Element, specs: list[VariableSpec], feedthrough=None, initial
                 if stray:
                     raise SpecError(f"INITIAL_DEPENDENCIES[{name!r}] names {stray}, which are not "
                                     f"parameters or inputs")
-                _declare(unknown, deps, index_of, f"initial unknown {name}")
+                _declare(unknown, deps, index_of)
     return root
 
 
-def _declare(unknown: Element, names, index_of: dict, what: str) -> None:
+def _declare(unknown: Element, names, index_of: dict) -> None:
     indices = sorted({index_of[n] for n in names})
     unknown.set("dependencies", " ".join(str(i) for i in indices))
     unknown.set("dependenciesKind", " ".join("dependent" for _ in indices))

@@ -19,6 +19,17 @@ calls these methods:
     The complete internal state (everything that is not a parameter or an input),
     JSON-serialisable, so that save / run on / restore / run again gives identical
     outputs.
+
+Beside ``VARIABLES`` a model class declares its ModelStructure (FMI 2.0 section 2.2.8),
+which the glue writes into the modelDescription:
+
+``DIRECT_FEEDTHROUGH = {output: [inputs]}``
+    The inputs an output follows within a step (Outputs dependencies); outputs not named
+    depend on the state only.
+``INITIAL_DEPENDENCIES = {unknown: [parameters and inputs]}``
+    For every output and calculated parameter, what ``initialize(t0)`` makes it depend on
+    (InitialUnknowns dependencies); tests/fmus/test_model_structure.py checks both
+    directions by perturbation. ``None``: undeclared (a host then assumes everything).
 """
 from typing import Protocol
 
