@@ -67,7 +67,7 @@ def _dependencies(model, specs) -> list:
         if s.kind in ("output", "calculated"):
             feed = ", ".join(f"`{n}`" for n in direct.get(s.name, [])) if s.kind == "output" else "(not an output)"
             lines.append(f"| `{s.name}` | {feed or 'none'} | "
-                         f"{', '.join(f'`{n}`' for n in sorted(initial.get(s.name, []))) or 'none'} |")
+                         f"{', '.join(f'`{n}`' for n in sorted(set(initial.get(s.name, [])))) or 'none'} |")
     return lines + [""]
 
 
