@@ -28,7 +28,7 @@ TOLERANCE = 1e-12  # rad
 @pytest.fixture(scope="module")
 def reference(built_fmus, tmp_path_factory):
     """Our master's course_change CSV: {column: [values per tick]}."""
-    from cosim import simulation
+    from cosim.core import simulation
     sim = simulation.run(str(SCENARIO), fmus=str(next(iter(built_fmus.values())).parent),
                          out=str(tmp_path_factory.mktemp("reference")))
     with open(sim.result_csv) as f:

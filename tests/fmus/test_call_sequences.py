@@ -172,7 +172,8 @@ def test_garbage_serialized_state_is_refused_with_fmi2Error_and_the_instance_goe
                                                              "Terminate", "FreeInstance"])
     garbage = records[4]
     assert garbage["action"] == "DeSerializeGarbage" and garbage["status"] == 3
-    assert "not one this FMU wrote" in " ".join(garbage["messages"])
+    # the shim checks the header of serialized bytes before Python sees them (fmi_shim/README.md)
+    assert "not an FMU state serialized by this FMU" in " ".join(garbage["messages"])
     assert [r["status"] for r in records[5:]] == [0, 0, 0, 0]
 
 
@@ -195,22 +196,17 @@ def test_fmi2Terminated_is_false_after_fmi2Reset_following_a_discarded_step(buil
     assert records[-2]["status"] == 0 and records[-2]["value"] is False
 
 
-@pytest.mark.xfail(strict=True, reason=NEEDS_SHIM + "fmi2FreeFMUstate sets *FMUstate to NULL (FMI 2.0 2.1.8)")
 def test_fmi2FreeFMUstate_sets_the_pointer_to_NULL(built_fmus):
     records = _records(built_fmus["Disturbances"], ["GetFMUstate", "FreeFMUstate", "FreeInstance"])
     assert records[1]["status"] == 0 and records[1]["pointer_nulled"] is True
 
 
-@pytest.mark.xfail(strict=True, reason=NEEDS_SHIM + "a non-UTF-8 fmi2SetString gives fmi2Error, not fmi2Fatal "
-                   "(pythonfmu decodes the C string before Python sees it)")
 def test_a_string_that_is_not_UTF_8_is_refused_with_fmi2Error(built_fmus):
     records = _records(built_fmus["ShipPlant"], ["SetStringNotUtf8", "SetupExperiment", "EnterInitializationMode",
                                                   "ExitInitializationMode", "DoStep", "FreeInstance"])
     assert [r["status"] for r in records] == [3, 0, 0, 0, 0, 0]
 
 
-@pytest.mark.xfail(strict=True, reason=NEEDS_SHIM + "resource locations file:/, file://localhost/ and UTF-8 "
-                   "percent-encoding, NULL instance name or resource location -> NULL (measured: segfault / abort)")
 @pytest.mark.parametrize("name", OURS)
 def test_every_resource_location_form_of_rfc_8089_and_null_arguments_are_handled(built_fmus, name):
     outcome = sequences.check_instantiation(built_fmus[name])
