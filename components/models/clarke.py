@@ -23,7 +23,7 @@ N'delta < 0 (a positive rudder angle gives a negative yaw rate); the ship plant 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, asdict
+from dataclasses import asdict, dataclass
 
 import numpy as np
 

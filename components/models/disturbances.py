@@ -428,7 +428,8 @@ class Disturbances:
 # initialize() evaluates every model at the start time with the heading input (eq. 23-36).
 _WIND_TRUE = ["wind_speed", "wind_direction"]
 _WIND_RELATIVE = _WIND_TRUE + ["heading", "ship_speed"]
-_N_DELTA = ["rudder_area", "rudder_moment_constant", "ship_speed", "rho_water", "ship_length"]  # eq. 36 (k = 0.375 rho L by default)
+# eq. 36 (k = 0.375 rho L by default)
+_N_DELTA = ["rudder_area", "rudder_moment_constant", "ship_speed", "rho_water", "ship_length"]
 _GUST = ["gust_covariance", "gust_sample_time", "gust_seed", "seed"]
 _WIND_RUDDER = ["wind_model", "wind_equivalent_rudder", "lateral_windage_area", "rho_air", "ship_length"] \
     + _WIND_RELATIVE + _GUST + _N_DELTA

@@ -23,7 +23,6 @@ step (up to the rounding of ``tau``).
 """
 from __future__ import annotations
 
-
 import numpy as np
 from scipy.linalg import expm, solve_discrete_lyapunov
 

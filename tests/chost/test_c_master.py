@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.chost.conftest import another_machine_available, run_on_another_machine
 from tests.chost.plan import read_rows, write_plan
+from tests.support.another_machine import another_machine_available, run_on_another_machine
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIO = REPO / "scenarios" / "course_change.toml"
@@ -101,7 +101,7 @@ def test_after_a_fatal_error_the_other_fmus_run_on_and_the_process_exits_cleanly
     fmus = next(iter(built_fmus.values())).parent
     plan, _ = write_plan(SCENARIO, fmus, tmp_path, "forward", stop_time=20.0)
     # Disturbances (FMU 0) dies by fmi2Fatal at t = 10 s: fault_kind "fatal", fault_time 10
-    from tests.chost.conftest import vr_of
+    from tests.support.another_machine import vr_of
     d = built_fmus["Disturbances"]
     extra = [f"string 0 {vr_of(d, 'fault_kind')} fatal", f"real 0 {vr_of(d, 'fault_time')} 10.0",
              "fatal 0 10.0"]
@@ -137,7 +137,7 @@ def test_under_valgrind_the_c_master_makes_no_invalid_read_or_write(c_programs, 
     plan, _ = write_plan(SCENARIO, fmus, tmp_path, "forward" if case == "fatal_then_free" else "none",
                          stop_time=1.0)
     if case == "fatal_then_free":
-        from tests.chost.conftest import vr_of
+        from tests.support.another_machine import vr_of
         d = built_fmus["Disturbances"]
         plan.write_text(plan.read_text() + f"string 0 {vr_of(d, 'fault_kind')} fatal\n"
                         f"real 0 {vr_of(d, 'fault_time')} 0.5\nfatal 0 0.5\n")

@@ -10,7 +10,7 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from tests.chost.conftest import vr_of
+from tests.support.another_machine import vr_of
 
 ENV = {"PATH": "/usr/bin:/bin"}  # the shim finds Python itself
 

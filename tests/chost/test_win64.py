@@ -5,7 +5,6 @@ here (fmi-pitfalls item 29), so the real pythonfmu-export.dll, which imports
 python3.dll, is never run. docs/fmus.md says what was and was not tested."""
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 
-import pytest
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 

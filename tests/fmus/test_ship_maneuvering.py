@@ -9,9 +9,9 @@ import fmpy
 import pytest
 from fmpy.validation import validate_fmu
 
-from tests.chost.test_c_host import host, run_host, vr  # noqa: F401 - host is a fixture
 from tests.fmus.host import Instance, capture_logs, messages, restore_logs, status_of
-from tests.fmus.test_step_independence import largest_differences
+from tests.support.chost import build_host, run_host, vr
+from tests.support.step_independence import largest_differences
 
 DEG = math.pi / 180.0
 KNOT = 1852.0 / 3600.0
@@ -244,7 +244,8 @@ def test_the_nfad_autopilot_steers_the_mmg_ship_through_the_course_change(path, 
     assert float(eight["overshoot_deg"]) < 3.0  # 2.0 deg
 
 
-def test_the_mmg_ship_in_a_c_host_matches_fmpy(host, path, tmp_path):  # noqa: F811
+def test_the_mmg_ship_in_a_c_host_matches_fmpy(path, tmp_path):
+    host = build_host(tmp_path)
     run = run_host(host, path, tmp_path, vr(path, "rudder_order"), 20 * DEG, vr(path, "heading"))
     assert run.returncode == 0, run.stderr
     values = [tuple(map(float, line.split())) for line in run.stdout.split("\n")

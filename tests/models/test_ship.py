@@ -95,7 +95,7 @@ def test_results_do_not_depend_on_the_communication_step(h):
     for step in (0.05, h):
         plant = ShipPlant()
         plant.initialize(0.0)
-        times, values = [], []
+        values = []
         n = round(100.0 / step)
         for k in range(n):
             t = k * step

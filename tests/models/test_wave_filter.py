@@ -4,7 +4,6 @@ Figures (paper numbers Kw 0.4198, a1 0.3638, a0 0.3675, Cov 1e-5, Ts 0.5):
 numerator "s": continuous q Kw^2/(2 a1) = 2.422e-6 rad^2, ZOH-exact at the sample
 instants 2.397e-6; numerator "constant": 6.591e-6 vs 6.541e-6.
 """
-import math
 
 import numpy as np
 import pytest
@@ -65,7 +64,6 @@ def test_matches_scipy_lsim_with_held_input():
 
 
 def test_host_step_independent():
-    times = np.arange(3.0, 60.0 + 1e-9, 3.0)
     results = []
     for h in (0.05, 0.1, 0.3, 0.5, 1.0):
         f = WaveFilter(numerator="constant", seed=11)
