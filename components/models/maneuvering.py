@@ -67,10 +67,12 @@ PROPULSION = ("fixed_rpm", "fixed_thrust")
 _PRESET = {"ballast": clarke.YUPENG_BALLAST, "full_load": clarke.YUPENG_FULL_LOAD}
 
 # Fitted to the starboard turning trial, Table 3.2 (tools/maneuvering_calibration.py), per
-# reading of its "Turning Circle Diameter"; "none" = nothing fitted.
+# reading of its "Turning Circle Diameter"; "none" = nothing fitted. yaw_damping_factor
+# multiplies N'_r|r| = -0.0805 + 8.6092 (Cb B/L)^2 - 36.9816 (Cb B/L)^3 (Kijima 1990, as
+# maneuvering_coefficients.py; ballast -0.0331).
 FITTED = {
-    "steady_diameter": dict(yaw_damping_factor=0.4387, rudder_lift_factor=0.6308),
-    "tactical_diameter": dict(yaw_damping_factor=0.3186, rudder_lift_factor=0.6113),
+    "steady_diameter": dict(yaw_damping_factor=1.1609, rudder_lift_factor=0.6307),
+    "tactical_diameter": dict(yaw_damping_factor=0.8421, rudder_lift_factor=0.6109),
     "none": dict(yaw_damping_factor=1.0, rudder_lift_factor=1.0),
 }
 CALIBRATIONS = tuple(FITTED)

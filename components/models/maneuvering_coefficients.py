@@ -101,12 +101,21 @@ def hull_coefficients(p: clarke.ShipParticulars, linear_derivatives: str = "hull
         Yv, Yr, Nv, Nr = c.Yv, c.Yr, c.Nv, c.Nr
     m = p.displacement * 1000.0 / (0.5 * rho * L * L * d)
     cbl = Cb * B / L
-    # Kijima et al. (1990) nonlinear derivatives (v|v|, r|r|, v^2 r, v r^2 forms)
+    # Kijima et al. (1990) nonlinear derivatives (v|v|, r|r|, v^2 r, v r^2 forms). The
+    # original paper is not available here; N'_r|r|, N'_vvr and N'_vrr were checked against
+    # two independent public transcriptions of these regressions (ship-maneuvering code):
+    #   N'_r|r| = -0.0805 + 8.6092 (Cb B/L)^2 - 36.9816 (Cb B/L)^3   (both copies; the cubic
+    #             term was once transcribed here as -0.9104 (Cb B/L): ballast -0.0876
+    #             instead of -0.0331)
+    #   N'_vvr  = -6.0856 + 137.4735 (Cb B/L) - 1029.514 (Cb B/L)^2 + 2480.6082 (Cb B/L)^3
+    #             (one copy writes 1039.514; 1029.514 is the other's and kept)
+    #   N'_vrr  = -0.0635 + 0.04414 (Cb d/B)
+    # The Y' terms are not checked against a second source.
     Y_vav = 2.5 * d * (1.0 - Cb) / B - 0.5
     Y_rar = 0.343 * d * Cb / B - 0.07
     Y_vvr = 5.95 * d * (1.0 - Cb) / B
     Y_vrr = 1.5 * d * Cb / B - 0.65
-    N_rar = -0.0805 + 8.6092 * cbl ** 2 - 0.9104 * cbl
+    N_rar = -0.0805 + 8.6092 * cbl ** 2 - 36.9816 * cbl ** 3
     N_vvr = -6.0856 + 137.4735 * cbl - 1029.514 * cbl ** 2 + 2480.6082 * cbl ** 3
     N_vrr = -0.0635 + 0.04414 * Cb * d / B
     return HullCoefficients(
