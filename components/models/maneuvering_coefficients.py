@@ -14,7 +14,10 @@ by 0.5 rho L^4 d, with v' = v/U and r' = r L/U.
   side-force derivatives twice: named so it can be compared).
 * Nonlinear hull derivatives: Kijima, Katsuno, Nakiri & Furukawa (1990), "On the
   manoeuvring performance of a ship with the parameter of loading condition",
-  J. Soc. Nav. Arch. Japan 168, 141-148, with their v|v|, r|r|, v^2 r, v r^2 terms.
+  J. Soc. Nav. Arch. Japan 168, 141-148, with their v|v|, r|r|, v^2 r, v r^2 terms. The
+  paper is not available here: the yaw-moment terms N'_r|r|, N'_vvr, N'_vrr were checked
+  against two independent public transcriptions of the regressions (see
+  ``hull_coefficients``), not against the original; the sway-force terms were not.
 * Surge hull terms X'_vv, X'_vr, X'_rr, X'_vvvv, the propeller open-water curve and the
   hull-propeller-rudder interaction coefficients: the values YY2015 (Table 3 and 4)
   give for its benchmark ship KVLCC2; the paper gives none for the Yupeng. These are
@@ -104,9 +107,8 @@ def hull_coefficients(p: clarke.ShipParticulars, linear_derivatives: str = "hull
     # Kijima et al. (1990) nonlinear derivatives (v|v|, r|r|, v^2 r, v r^2 forms). The
     # original paper is not available here; N'_r|r|, N'_vvr and N'_vrr were checked against
     # two independent public transcriptions of these regressions (ship-maneuvering code):
-    #   N'_r|r| = -0.0805 + 8.6092 (Cb B/L)^2 - 36.9816 (Cb B/L)^3   (both copies; the cubic
-    #             term was once transcribed here as -0.9104 (Cb B/L): ballast -0.0876
-    #             instead of -0.0331)
+    #   N'_r|r| = -0.0805 + 8.6092 (Cb B/L)^2 - 36.9816 (Cb B/L)^3   (both copies agree;
+    #             Yupeng ballast -0.0331, full load -0.0279)
     #   N'_vvr  = -6.0856 + 137.4735 (Cb B/L) - 1029.514 (Cb B/L)^2 + 2480.6082 (Cb B/L)^3
     #             (one copy writes 1039.514; 1029.514 is the other's and kept)
     #   N'_vrr  = -0.0635 + 0.04414 (Cb d/B)

@@ -76,6 +76,19 @@ def test_linear_hull_derivatives_are_clarkes_eq9_without_the_eq10_corrections_on
     assert h.m == pytest.approx(22587.6e3 / (0.5 * 1025 * L ** 2 * 6.32), rel=1e-12)
 
 
+def test_kijima_yaw_derivatives_follow_the_two_public_transcriptions_of_the_regressions():
+    """N'_r|r| = -0.0805 + 8.6092 (Cb B/L)^2 - 36.9816 (Cb B/L)^3, N'_vvr with 1029.514,
+    N'_vrr = -0.0635 + 0.04414 Cb d/B (Kijima et al. 1990 as two public copies give them;
+    the original paper is not available here). Yupeng values: docs/maneuvering.md."""
+    for p, N_rar in ((clarke.YUPENG_BALLAST, -0.0331), (clarke.YUPENG_FULL_LOAD, -0.0279)):
+        h = mc.hull_coefficients(p)
+        x = p.block_coefficient * p.breadth / p.length
+        assert h.N_rar == pytest.approx(-0.0805 + 8.6092 * x ** 2 - 36.9816 * x ** 3, rel=1e-12)
+        assert h.N_rar == pytest.approx(N_rar, abs=5e-5)
+        assert h.N_vvr == pytest.approx(-6.0856 + 137.4735 * x - 1029.514 * x ** 2 + 2480.6082 * x ** 3, rel=1e-12)
+        assert h.N_vrr == pytest.approx(-0.0635 + 0.04414 * p.block_coefficient * p.draft / p.breadth, rel=1e-12)
+
+
 def test_the_nonlinear_derivatives_have_the_signs_of_a_stable_merchant_hull():
     h = mc.hull_coefficients(clarke.YUPENG_BALLAST)
     assert h.Y_vav < 0 and h.Y_vrr < 0 and h.Y_vvr > 0 and h.N_rar < 0 and h.N_vvr < 0
@@ -233,9 +246,9 @@ def test_imo_turning_criteria_are_met(starboard, port):
 
 
 def test_in_full_load_the_model_misses_the_imo_tactical_diameter():
-    """A prediction with the ballast factors (no full-load trial): 5.34 L > 5 L."""
+    """A prediction with the ballast factors (no full-load trial): 5.25 L > 5 L."""
     full = cal.turning_trial(35.0, loading_condition="full_load")
-    assert 5.2 < full["tactical_diameter_L"] < 5.5 and full["advance_L"] < 4.5  # 4.49 L
+    assert 5.15 < full["tactical_diameter_L"] < 5.35 and full["advance_L"] < 4.5  # 4.45 L
 
 
 def test_imo_zigzag_criteria_are_met():
