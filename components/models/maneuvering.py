@@ -54,9 +54,8 @@ from __future__ import annotations
 
 import math
 
-from . import clarke
+from . import clarke, ship
 from . import maneuvering_coefficients as mc
-from . import ship
 from .errors import ParameterError
 from .steering_gear import rudder_after, rudder_rate
 

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 from components.models import clarke
-from tools import maneuvering_calibration as cal
 from components.models import maneuvering_coefficients as mc
 from components.models.errors import ParameterError
 from components.models.maneuvering import DEG, FITTED, KNOT, ShipManeuvering
 from cosim.analysis.metrics import zigzag
+from tools import maneuvering_calibration as cal
 
 L = 189.0
 
