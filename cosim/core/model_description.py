@@ -50,16 +50,41 @@ class FmuInterface:
     variables: dict = field(repr=False)  # name -> Variable
     units: dict = field(repr=False)  # name -> UnitDefinition
 
-    def variable(self, name: str, owner: str = "") -> Variable:
+    def variable(self, name: str, owner: str = "", causality: Optional[str] = None) -> Variable:
+        """The variable ``name``; a KeyError with close names (those of ``causality`` first,
+        e.g. inputs for a connection's ``to``) if there is none."""
         try:
             return self.variables[name]
         except KeyError:
-            import difflib
-            close = difflib.get_close_matches(name, list(self.variables), n=5, cutoff=0.6)
-            close += sorted(n for n in self.variables if n not in close
-                            and (name.lower() in n.lower() or n.lower() in name.lower()))
-            hint = f"; did you mean {', '.join(close[:5])}?" if close else ""
+            hint = did_you_mean(name, self.variables, causality)
             raise KeyError(f"{owner or self.path.name} has no variable {name!r}{hint}") from None
+
+
+def close_names(name: str, candidates, limit: int = 3) -> list:
+    """The candidates close to ``name`` (difflib ratio >= 0.75, or one contains the other
+    and is at least half as long), closest first; empty when nothing is close."""
+    import difflib
+    low = name.lower()
+    scored = []
+    for c in candidates:
+        ratio = difflib.SequenceMatcher(None, low, c.lower()).ratio()
+        contains = len(low) >= 3 and (low in c.lower() or c.lower() in low) \
+            and min(len(low), len(c)) * 2 >= max(len(low), len(c))
+        if ratio >= 0.75 or contains:
+            scored.append((-(ratio + contains), c))
+    return [c for _, c in sorted(scored)[:limit]]
+
+
+def did_you_mean(name: str, variables: dict, causality: Optional[str] = None) -> str:
+    """"; did you mean X?" for the close names of ``variables`` (name -> Variable), those of
+    ``causality`` ranked first (and only those, if any is close); "" when nothing is close."""
+    wanted = [n for n, v in variables.items() if causality is None or v.causality == causality]
+    close = close_names(name, wanted) or (close_names(name, variables) if causality else [])
+    if not close:
+        return ""
+    shown = [f"{n} ({variables[n].causality})" if causality and variables[n].causality != causality else n
+             for n in close]
+    return f"; did you mean {' or '.join(shown)}?"
 
 
 def sha256_of(path: Path) -> str:

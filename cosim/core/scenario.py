@@ -331,23 +331,112 @@ def slug(text: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in text).strip("_").lower() or "case"
 
 
+_TYPE_TAGS = {"float", "int", "bool", "str", "Quantity", "Logged", "list", "dict"}  # pydantic's union branch names
+_EXPECTED = {"float": "a number", "int": "a whole number", "bool": "true or false", "str": "a string",
+             "Quantity": "{ value = ..., unit = \"...\" }", "Logged": "{ variable = ..., unit = ... }"}
+
+
+def _is_tag(part) -> bool:
+    return isinstance(part, str) and (part in _TYPE_TAGS or "[" in part)
+
+
 def _where(location: tuple) -> str:
-    return ".".join(str(p) for p in location) or "(top level)"
+    """A pydantic location as the user writes the key: ``connections[0].to``."""
+    text = ""
+    for part in location:
+        if _is_tag(part):
+            continue
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text
+
+
+def _models_in(annotation) -> list:
+    """The pydantic model classes an annotation can hold, looking through Optional, Union,
+    list and dict (the value type)."""
+    import typing
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin is None:
+        return []
+    if origin is dict:
+        args = args[1:]
+    return [m for a in args for m in _models_in(a)]
+
+
+def keys_at(location: tuple, model=None) -> list:
+    """The keys a scenario file may use at ``location`` (a pydantic location without its last
+    part): field names (by alias), or [] where the keys are the user's own (components, ...)."""
+    models = [model or Scenario]
+    for part in location:
+        if _is_tag(part):
+            models = [m for m in models if m.__name__ == part] or models
+            continue
+        if isinstance(part, int):
+            continue
+        found = []
+        for m in models:
+            field = next((f for n, f in m.model_fields.items() if (f.alias or n) == part), None)
+            if field is not None:
+                found += _models_in(field.annotation)
+        if not found:  # a user's key (a component's name): the models below are the dict's values
+            found = [m for m in models if m in (Component, Quantity, Logged)] or []
+            if not found:
+                return []
+        models = found
+    return sorted({f.alias or n for m in models for n, f in m.model_fields.items() if n != "source"})
+
+
+def _message(problem: dict) -> str:
+    """pydantic's text without its wording ("Value error, ", "Input should be")."""
+    text = problem["msg"]
+    for prefix in ("Value error, ", "Assertion failed, "):
+        if text.startswith(prefix):
+            text = text[len(prefix):]
+    text = text.replace("Input should be a valid", "expected a valid").replace("Input should be", "must be")
+    return text.replace(", unable to parse string as a number", "")
 
 
 def explain(error: ValidationError, source: str) -> str:
+    """Every problem of a ValidationError, one a line, naming the file and the key in the
+    user's words (a union's branches as one "expected" line; an unknown key with the
+    close known keys)."""
+    from .model_description import close_names
+    groups: dict = {}
+    problems = error.errors()
+    models = {p["loc"][:i + 1] for p in problems for i, part in enumerate(p["loc"]) if part in ("Quantity", "Logged")}
+    for problem in problems:
+        loc = problem["loc"]
+        if loc and _is_tag(loc[-1]) and isinstance(problem.get("input"), dict) \
+                and any(m[:-1] == loc[:-1] for m in models):
+            continue  # a table given where a number or a table was allowed: the table's problems say it
+        groups.setdefault(_where(loc), []).append(problem)
     lines = []
-    for problem in error.errors():
-        key = _where(problem["loc"])
-        kind = problem["type"]
-        if kind == "extra_forbidden":
-            lines.append(f"{source}: unknown key '{key}'")
-        elif kind == "missing":
-            lines.append(f"{source}: missing key '{key}'")
-        else:
-            given = problem.get("input")
-            shown = "" if isinstance(given, dict) else f" (got {given!r})"
-            lines.append(f"{source}: key '{key}': {problem['msg']}{shown}")
+    for key, problems in groups.items():
+        given = problems[0].get("input")
+        branches = [p["loc"][-1] for p in problems if p["loc"] and _is_tag(p["loc"][-1])]
+        if len(branches) > 1:  # one value that matched no branch of a union
+            names = [_EXPECTED.get(b, b) for b in dict.fromkeys(branches)]
+            shown = ", ".join(names[:-1]) + " or " + names[-1]
+            lines.append(f"{source}: key '{key}': expected {shown}, got {given!r}")
+            continue
+        if isinstance(given, dict) and any(len(p["loc"]) > 1 and _is_tag(p["loc"][-2]) for p in problems):
+            problems = [p for p in problems if len(p["loc"]) > 1 and _is_tag(p["loc"][-2])]
+        for problem in problems:
+            loc, kind = problem["loc"], problem["type"]
+            if kind == "extra_forbidden":
+                known = keys_at(loc[:-1]) if error.title == "Scenario" else []  # a sweep file has its own keys
+                close = close_names(str(loc[-1]), known)
+                hint = (f"; did you mean {' or '.join(close)}?" if close else
+                        f" (known keys here: {', '.join(known)})" if known else "")
+                lines.append(f"{source}: unknown key '{key}'{hint}")
+            elif kind == "missing":
+                lines.append(f"{source}: missing key '{key}'")
+            else:
+                text = _message(problem)
+                value = problem.get("input")
+                shown = "" if isinstance(value, dict) or "got" in text or repr(value) in text else f" (got {value!r})"
+                lines.append(f"{source}: {f'key {key!r}: ' if key else ''}{text}{shown}")
     return "\n".join(lines)
 
 

@@ -125,7 +125,9 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                             f"(components: {', '.join(sorted(interfaces))})")
             return None
         try:
-            return Endpoint(component, interfaces[component].variable(variable, component))
+            # "did you mean" ranks outputs first for a connection's from, inputs for its to
+            wanted = "output" if where.endswith(".from") else "input" if where.endswith(".to") else None
+            return Endpoint(component, interfaces[component].variable(variable, component, wanted))
         except KeyError as error:
             problems.append(f"{where}: {error.args[0]}")
             return None

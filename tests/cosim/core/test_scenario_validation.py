@@ -69,7 +69,7 @@ def test_unknown_nested_key_gives_its_full_path():
     assert "unknown key 'components.ship.fmuu'" in refused(data)
     data = loop_dict()
     data["connections"][2]["too"] = "ship.x"
-    assert "unknown key 'connections.2.too'" in refused(data)
+    assert "unknown key 'connections[2].too'" in refused(data)
 
 
 def test_missing_key():
@@ -81,7 +81,7 @@ def test_missing_key():
     assert "missing key 'components.ship.fmu'" in refused(data)
     data = loop_dict()
     del data["connections"][0]["to"]
-    assert "missing key 'connections.0.to'" in refused(data)
+    assert "missing key 'connections[0].to'" in refused(data)
 
 
 @pytest.mark.parametrize("key,value,shown", [
@@ -137,7 +137,7 @@ def test_event_after_stop_time():
     text = refused(data)
     assert "after stop_time" in text and "30.1" in text
     data["events"][-1]["time"] = -1.0
-    assert "key 'events.1.time'" in refused(data)
+    assert "key 'events[1].time'" in refused(data)
 
 
 @pytest.mark.parametrize("bad", ["ship", ".heading", "ship.", ""])
@@ -145,7 +145,7 @@ def test_bad_dotted_names_in_connections(bad):
     data = loop_dict()
     data["connections"][3]["to"] = bad
     text = refused(data)
-    assert "key 'connections.3.to'" in text and "'component.variable'" in text and repr(bad) in text
+    assert "key 'connections[3].to'" in text and "'component.variable'" in text and repr(bad) in text
 
 
 def test_bad_dotted_names_elsewhere():
@@ -154,7 +154,7 @@ def test_bad_dotted_names_elsewhere():
     assert "key 'logging.variables'" in refused(data)
     data = loop_dict()
     data["events"][0]["set"] = {"heading_setpoint": 1.0}
-    assert "key 'events.0.set'" in refused(data)
+    assert "key 'events[0].set'" in refused(data)
     data = loop_dict()
     data["events"][0]["set"] = {}
     assert "at least one variable" in refused(data)
