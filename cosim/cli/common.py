@@ -3,28 +3,84 @@ and the body of every export command. The library is imported inside the functio
 that ``nfad --help`` stays fast."""
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
+from typing import Optional
 
 EXIT_OK, EXIT_COMPARE_FAILED, EXIT_BAD_INPUT, EXIT_RUN_FAILED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 EXIT_BROKEN_PIPE = 128 + 13  # as a shell reports SIGPIPE
 
 
-def scenario_path(text: str, folder: Path) -> Path:
-    """``text`` if it is a file, else the scenario ``folder/<text>.toml`` if that exists."""
+# where `nfad` finds named scenarios and the FMUs when it is not told (README "Run from any folder")
+SCENARIOS_VAR, FMUS_VAR = "NFAD_SCENARIOS", "NFAD_FMUS"
+PROJECT = Path(__file__).resolve().parents[2]  # the installed project (an editable install: the checkout)
+
+
+def scenario_folders(given: Optional[Path] = None) -> list:
+    """The folders searched for named scenarios, in order: ``--scenarios`` alone if given; else
+    ./scenarios, every folder of $NFAD_SCENARIOS (os.pathsep-separated), the installed project's."""
+    if given is not None:
+        return [Path(given)]
+    folders = [Path.cwd() / "scenarios"]
+    folders += [Path(f) for f in os.environ.get(SCENARIOS_VAR, "").split(os.pathsep) if f]
+    folders.append(PROJECT / "scenarios")
+    unique = []
+    for folder in folders:
+        if all(folder.resolve() != u.resolve() for u in unique):
+            unique.append(folder)
+    return unique
+
+
+def scenario_path(text: str, folders, suffix: str = ".toml", sub: str = "") -> Path:
+    """``text`` if it is a file or folder, else ``<folder>/<sub>/<text><suffix>`` in the first
+    folder that has it; a ScenarioError saying where it looked (and the close names) if none."""
+    from ..core.model_description import close_names
+    from ..errors import ScenarioError
+    folders = [folders] if isinstance(folders, Path) else list(folders)
     path = Path(text)
-    if path.is_file():
+    if path.exists():
         return path
-    named = folder / f"{text}.toml"
-    return named if named.is_file() else path
+    for folder in folders:
+        named = folder / sub / f"{text}{suffix}"
+        if named.is_file():
+            return named
+    looked = ", ".join(str(folder / sub) for folder in folders)
+    if path.suffix or len(path.parts) > 1:
+        raise ScenarioError(f"{text}: no such file (and no scenario of that name in {looked})")
+    names = sorted({p.stem for folder in folders for p in (folder / sub).glob(f"*{suffix}")})
+    close = close_names(text, names)
+    hint = f"; did you mean {' or '.join(close)}?" if close else (
+        f"; there: {', '.join(names)}" if 0 < len(names) <= 15 else "; `nfad list` shows them" if names
+        else f"; none there (give --scenarios or set {SCENARIOS_VAR})")
+    raise ScenarioError(f"no scenario {text!r}: not a file, and not in {looked}{hint}")
 
 
-def progress_bar(total_ticks: int, quiet: bool):
-    """(update(tick, total) or None, close()): a tqdm bar on a terminal, nothing otherwise."""
+def fmus_folder(given: Optional[Path], scenario_folder: Path) -> Path:
+    """The folder {fmus} refers to: ``--fmus``, else $NFAD_FMUS, else fmus/ beside the scenario's
+    folder if it exists, else the installed project's fmus/."""
+    if given is not None:
+        return Path(given).resolve()
+    if os.environ.get(FMUS_VAR):
+        return Path(os.environ[FMUS_VAR]).resolve()
+    beside = scenario_folder.parent / "fmus"
+    return beside if beside.is_dir() or not (PROJECT / "fmus").is_dir() else PROJECT / "fmus"
+
+
+FMU_HINT = (f"the FMU files are built by `python build_fmus.py` in the project folder ({PROJECT}); "
+            f"give another folder with --fmus or {FMUS_VAR}")
+
+
+def progress_bar(total_ticks: int, quiet: bool, desc: str = "simulating"):
+    """(update(tick, total) or None, close()): a tqdm bar on a terminal, nothing otherwise.
+    One bar on line 0 that clears itself (leave=False, position=0): the next line printed
+    starts at the left margin of a clean line (several bars open at once, each on its own
+    line, left the cursor below the last one's line)."""
     if quiet or not sys.stderr.isatty():
         return None, lambda: None
     from tqdm import tqdm
-    bar = tqdm(total=total_ticks, unit="step", desc="simulating", leave=False, mininterval=0.5)
+    bar = tqdm(total=total_ticks, unit="step", desc=desc, leave=False, position=0, mininterval=0.5,
+               dynamic_ncols=True)
 
     def update(tick, total):
         bar.update(tick - bar.n)
@@ -37,7 +93,11 @@ def add_export_arguments(p, root: Path, out_help: str) -> None:
     p.add_argument("--variant", default=None, help="export this variant of a study")
     p.add_argument("--out", type=Path, default=None, help=out_help)
     p.add_argument("--fmus", type=Path, default=None, help="folder that {fmus} refers to")
-    p.add_argument("--scenarios", type=Path, default=root / "scenarios")
+    p.add_argument("--scenarios", type=Path, default=None, help=SCENARIOS_HELP)
+
+
+SCENARIOS_HELP = (f"where named scenarios are (default: ./scenarios, then ${SCENARIOS_VAR}, then the "
+                  f"installed project's scenarios/)")
 
 
 def run_export(args, write, default_out: str, hint=None) -> int:
@@ -46,13 +106,13 @@ def run_export(args, write, default_out: str, hint=None) -> int:
     (written, skipped)``, and the report. Bad input raises (``main`` makes it exit 2)."""
     from ..core.scenario import load
     from ..errors import ScenarioError
-    scenario = load(scenario_path(args.scenario, args.scenarios))
+    scenario = load(scenario_path(args.scenario, scenario_folders(args.scenarios)))
     if getattr(args, "variant", None) is not None:
         labels = [v.label for v in scenario.variants]
         if args.variant not in labels:
             raise ScenarioError(f"{scenario.source}: no variant {args.variant!r} (variants: {labels})")
         scenario = scenario.with_variant(scenario.variants[labels.index(args.variant)])
-    fmus = args.fmus.resolve() if args.fmus else scenario.folder().parent / "fmus"
+    fmus = fmus_folder(args.fmus, scenario.folder())
     written, skipped = write(scenario, fmus, args.out or Path(default_out.format(name=scenario.name)))
     print(f"wrote {written}" + (f" ({hint(written)})" if hint else ""))
     for item in skipped:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..errors import ScenarioError, SimulationError
 from . import export, run, sweep
-from .common import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, EXIT_RUN_FAILED
+from .common import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, EXIT_RUN_FAILED, FMU_HINT
 
 COMMAND_GROUPS = (run, export, sweep)  # each has add_parsers(sub, root)
 
@@ -36,7 +36,10 @@ EXIT_FOR = ((ScenarioError, EXIT_BAD_INPUT), (OSError, EXIT_BAD_INPUT), (Simulat
 def _message(error: BaseException) -> str:
     if isinstance(error, OSError) and error.strerror:  # e.g. an --out that cannot be created
         return f"{error.filename or ''}: {error.strerror}"
-    return str(error)
+    text = str(error)
+    if "no such FMU file" in text:  # the model_description.read wording
+        text += f"\n  ({FMU_HINT})"
+    return text
 
 
 def main(argv=None) -> int:

@@ -6,7 +6,16 @@ import csv
 import sys
 from pathlib import Path
 
-from .common import EXIT_COMPARE_FAILED, EXIT_INTERRUPTED, EXIT_OK, progress_bar, scenario_path
+from .common import (
+    EXIT_COMPARE_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    SCENARIOS_HELP,
+    fmus_folder,
+    progress_bar,
+    scenario_folders,
+    scenario_path,
+)
 
 
 def add_parsers(sub, root: Path) -> None:
@@ -14,10 +23,13 @@ def add_parsers(sub, root: Path) -> None:
     run.add_argument("scenario", help="a scenario file (.toml), an SSP 1.0 archive (.ssp), its .ssd or "
                                       "unpacked folder, an OSP configuration (OspSystemStructure.xml or its "
                                       "folder), or the name of a scenario in --scenarios")
-    run.add_argument("--out", type=Path, default=None, help="results folder (default results/<scenario>)")
+    run.add_argument("--out", type=Path, default=None,
+                     help="results folder (default results/<scenario> for a scenario file, results/<name>.ssp "
+                          "or results/<name>.osp for an SSP or OSP run)")
     run.add_argument("--fmus", type=Path, default=None,
-                     help="folder that {fmus} in the scenario refers to (default: fmus/ beside scenarios/)")
-    run.add_argument("--scenarios", type=Path, default=root / "scenarios", help="where named scenarios are")
+                     help="folder that {fmus} in the scenario refers to (default: $NFAD_FMUS, else fmus/ beside "
+                          "the scenario's folder, else the installed project's fmus/)")
+    run.add_argument("--scenarios", type=Path, default=None, help=SCENARIOS_HELP)
     run.add_argument("--steering-step", type=float, default=None,
                      help="override the scenario's steering step (s)")
     run.add_argument("--step", type=float, default=None,
@@ -33,19 +45,27 @@ def add_parsers(sub, root: Path) -> None:
     run.add_argument("--fmu-logging", action="store_true", help="instantiate FMUs with loggingOn")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
-    ls = sub.add_parser("list", help="list the scenarios")
-    ls.add_argument("--scenarios", type=Path, default=root / "scenarios")
+    ls = sub.add_parser("list", help="list the scenarios and where they were found")
+    ls.add_argument("--scenarios", type=Path, default=None, help=SCENARIOS_HELP)
     ls.set_defaults(func=cmd_list)
-    ins = sub.add_parser("inspect", help="show an FMU's variables, units and identity")
+    ins = sub.add_parser("inspect", help="show an FMU's variables (units, start values, descriptions), identity "
+                                         "and what a host machine needs")
     ins.add_argument("fmu", type=Path)
+    ins.add_argument("--json", action="store_true", help="print it as one JSON object")
     ins.set_defaults(func=cmd_inspect)
-    cmp_ = sub.add_parser("compare", help="tube comparison of two result CSVs, signal by signal")
-    cmp_.add_argument("reference", type=Path)
-    cmp_.add_argument("result", type=Path)
-    cmp_.add_argument("--signal", action="append", help="a column to compare (default: all common)")
-    cmp_.add_argument("--abs-tol", type=float, default=1e-6)
-    cmp_.add_argument("--rel-tol", type=float, default=0.0)
-    cmp_.add_argument("--time-tol", type=float, default=0.0)
+    cmp_ = sub.add_parser("compare", help="tube comparison of two result CSVs, signal by signal (exit 1 if a "
+                                          "signal leaves the tube)",
+                          description="Compare two result CSVs (e.g. results/<a>/<a>.csv and a run with a "
+                                      "swapped FMU) signal by signal: a signal passes when every point of the "
+                                      "result lies within abs_tol + rel_tol * |reference| of the reference, "
+                                      "allowing a shift of up to time_tol in time. Deviations are shown in the "
+                                      "signal's unit (from the <name>.metadata.json beside each CSV).")
+    cmp_.add_argument("reference", type=Path, help="the reference result CSV")
+    cmp_.add_argument("result", type=Path, help="the result CSV to check")
+    cmp_.add_argument("--signal", action="append", help="a column to compare (repeat; default: all common)")
+    cmp_.add_argument("--abs-tol", type=float, default=1e-6, help="absolute tolerance, in each signal's unit")
+    cmp_.add_argument("--rel-tol", type=float, default=0.0, help="tolerance relative to |reference|")
+    cmp_.add_argument("--time-tol", type=float, default=0.0, help="allowed shift in time (s)")
     cmp_.set_defaults(func=cmd_compare)
 
 
@@ -54,15 +74,18 @@ def _load(args, cleanup: contextlib.ExitStack):
     with the command line's overrides applied (and validated again, naming the key)."""
     from ..core.scenario import from_dict, load
     from ..interop import osp, ssp
-    path = scenario_path(args.scenario, args.scenarios)
+    path = scenario_path(args.scenario, scenario_folders(args.scenarios))
     step, stop_time = args.step, args.stop_time
     if path.suffix.lower() in (".ssp", ".ssd") or (
             path.is_dir() and not (path / "OspSystemStructure.xml").is_file()
             and (path / "SystemStructure.ssd").is_file()):
         # an SSP 1.0 archive, its .ssd, or its unpacked folder; an unpacked .ssp is removed after the run
-        scenario = cleanup.enter_context(ssp.loaded(path, step=step, stop_time=stop_time))
+        scenario = _with_known_metrics(cleanup.enter_context(ssp.loaded(path, step=step, stop_time=stop_time)),
+                                       args)
+        args.kind = "ssp"
     elif path.suffix == ".xml" or (path.is_dir() and (path / "OspSystemStructure.xml").is_file()):
-        scenario = osp.load(path, stop_time=stop_time, step=step)
+        scenario = _with_known_metrics(osp.load(path, stop_time=stop_time, step=step), args)
+        args.kind = "osp"
     else:
         scenario = load(path)
         changes = {k: v for k, v in (("step", step), ("stop_time", stop_time)) if v is not None}
@@ -75,6 +98,32 @@ def _load(args, cleanup: contextlib.ExitStack):
         scenario = scenario.model_copy(update={"output_visibility": args.output_visibility})
     if args.steering_step is not None:
         scenario = _with_steering_step(scenario, args.steering_step)
+    return scenario
+
+
+def _with_known_metrics(scenario, args):
+    """An SSP or OSP run (which carries no metrics) with the [metrics] and steering step of the
+    scenario of the same name (the one it was exported from), where every column those metrics
+    use is logged; unchanged otherwise."""
+    from ..core.scenario import load
+    from ..errors import ScenarioError
+    if scenario.metrics:
+        return scenario
+    for folder in scenario_folders(args.scenarios):
+        named = folder / f"{scenario.name}.toml"
+        if named.is_file():
+            try:
+                known = load(named)
+            except ScenarioError:
+                return scenario
+            logged = {column for column, _, _ in scenario.logging.columns()}
+            used = {value for spec in known.metrics.values() for value in spec.values() if isinstance(value, str)}
+            if not known.metrics or not used <= logged:
+                return scenario
+            update = {"metrics": known.metrics}
+            if scenario.steering is None and known.steering is not None:
+                update["steering"] = known.steering.model_copy(update={"component": None, "parameter": None})
+            return scenario.model_copy(update=update)
     return scenario
 
 
@@ -92,7 +141,12 @@ def cmd_run(args) -> int:
     from ..analysis import evaluate
     from ..core import simulation
     with contextlib.ExitStack() as cleanup:
-        sim = simulation.Simulation(_load(args, cleanup), fmus=args.fmus, out=args.out,
+        args.kind = "toml"
+        scenario = _load(args, cleanup)
+        out = args.out
+        if out is None:  # each kind of run its own folder: an exported course_change is not the TOML run
+            out = Path("results") / (scenario.name if args.kind == "toml" else f"{scenario.name}.{args.kind}")
+        sim = simulation.Simulation(scenario, fmus=fmus_folder(args.fmus, scenario.folder()), out=out,
                                     logging_on=args.fmu_logging)
         if sim.scenario.variants:
             return _run_study(sim, args)
@@ -116,8 +170,10 @@ def _run_study(sim, args) -> int:
     from .. import study
     bars = []
 
-    def progress(label, total):
-        update, done = progress_bar(total, args.quiet)
+    def progress(label, total):  # one bar at a time: the previous case's is closed (and cleared) first
+        while bars:
+            bars.pop()()
+        update, done = progress_bar(total, args.quiet, desc=label)
         bars.append(done)
         return update
     try:
@@ -135,25 +191,102 @@ def _run_study(sim, args) -> int:
 def cmd_list(args) -> int:
     from ..core.scenario import load
     from ..errors import ScenarioError
-    for path in sorted(args.scenarios.glob("*.toml")):
-        try:
-            print(f"{path.stem:24s} {load(path).description}")
-        except (ScenarioError, ValueError, OverflowError) as error:
-            print(f"{path.stem:24s} INVALID: {str(error).splitlines()[0]}")
+    seen = set()
+    for folder in scenario_folders(args.scenarios):
+        paths = sorted(folder.glob("*.toml")) if folder.is_dir() else []
+        print(f"{folder}: " + (f"{len(paths)} scenarios" if paths else
+                               "no such folder" if not folder.is_dir() else "no scenarios (*.toml)"))
+        for path in paths:
+            shadowed = " (hidden by the one above of that name)" if path.stem in seen else ""
+            seen.add(path.stem)
+            try:
+                print(f"  {path.stem:24s} {load(path).description}{shadowed}")
+            except (ScenarioError, ValueError, OverflowError) as error:
+                print(f"  {path.stem:24s} INVALID: {str(error).splitlines()[0]}{shadowed}")
     return EXIT_OK
 
 
-def cmd_inspect(args) -> int:
+def _requirements(path: Path):
+    """The FMU's resources/requirements.json (what a host machine needs), or None."""
+    import json
+    import zipfile
+    try:
+        with zipfile.ZipFile(path) as archive:
+            if "resources/requirements.json" not in archive.namelist():
+                return None
+            info = archive.getinfo("resources/requirements.json")
+            if info.file_size > 1 << 20:
+                return {"error": f"resources/requirements.json is {info.file_size} bytes (more than 1 MiB): not read"}
+            return json.loads(archive.read(info))
+    except (zipfile.BadZipFile, OSError, ValueError) as error:
+        return {"error": f"resources/requirements.json is not readable JSON: {error}"}
+
+
+def inspect_data(path: Path) -> dict:
+    """What ``nfad inspect`` shows, as plain data (the --json output)."""
     from ..core.model_description import read
-    fmu = read(args.fmu)
-    print(f"{fmu.model_name} ({fmu.model_identifier}), FMI {fmu.fmi_version}, {fmu.generation_tool}")
-    print(f"guid {fmu.guid}\nsha256 {fmu.sha256}\ndefault step {fmu.default_step}")
-    for causality in ("parameter", "calculatedParameter", "input", "output"):
-        group = [v for v in fmu.variables.values() if v.causality == causality]
-        if group:
-            print(f"\n{causality}s:")
-            for v in group:
-                print(f"  {v.name:32s} {v.type:8s} {v.unit or '':8s} {v.variability:10s} {v.description[:70]}")
+    fmu = read(path)
+    return {
+        "file": str(fmu.path), "model_name": fmu.model_name, "model_identifier": fmu.model_identifier,
+        "fmi_version": fmu.fmi_version, "generation_tool": fmu.generation_tool, "guid": fmu.guid,
+        "sha256": fmu.sha256, "default_step": fmu.default_step, "can_get_and_set_state": fmu.can_get_and_set_state,
+        "variables": [{"name": v.name, "causality": v.causality, "variability": v.variability, "type": v.type,
+                       "unit": v.unit, "start": v.start, "value_reference": v.value_reference,
+                       "description": v.description} for v in fmu.variables.values()],
+        "requirements": _requirements(path),
+    }
+
+
+def _host_lines(req: dict) -> list:
+    """A requirements.json as a few lines: Python, packages, the Debian and pip commands."""
+    if "error" in req:
+        return [req["error"]]
+    lines = []
+    py = req.get("python") or {}
+    if py:
+        lines.append(f"Python: {py.get('implementation', 'CPython')} {py.get('minimum', '?')} to "
+                     f"{py.get('maximum', '?')}" + (f"; {py['shared_library']}" if py.get("shared_library") else ""))
+    packages = [p.get("requirement") or p.get("name") for p in req.get("host_packages", [])]
+    if packages:
+        lines.append(f"host packages: {', '.join(packages)}")
+    for key in ("debian", "pip"):
+        if req.get(key):
+            lines.append(f"{key}: {req[key]}")
+    bundled = [f"{b.get('name')} {b.get('version', '')}".strip() for b in req.get("bundled", [])]
+    if bundled:
+        lines.append(f"bundled in the FMU: {', '.join(bundled)}")
+    return lines
+
+
+def cmd_inspect(args) -> int:
+    import json
+    import shutil
+    import textwrap
+    data = inspect_data(args.fmu)
+    if args.json:
+        print(json.dumps(data, indent=2, default=str))
+        return EXIT_OK
+    print(f"{data['model_name']} ({data['model_identifier']}), FMI {data['fmi_version']}, {data['generation_tool']}")
+    print(f"guid {data['guid']}\nsha256 {data['sha256']}\ndefault step {data['default_step']}")
+    width = max(60, min(shutil.get_terminal_size((100, 24)).columns, 160))
+    for causality in ("parameter", "calculatedParameter", "input", "output", "local"):
+        group = [v for v in data["variables"] if v["causality"] == causality]
+        if not group:
+            continue
+        print(f"\n{causality}s:")
+        name_width = max(len(v["name"]) for v in group)
+        for v in group:
+            start = "" if v["start"] is None else f"start {v['start']}"
+            print(f"  {v['name']:{name_width}s}  {v['type']:7s} {v['unit'] or '-':6s} {v['variability']:10s} {start}")
+            if v["description"]:
+                for line in textwrap.wrap(v["description"], width - 6):
+                    print(f"      {line}")
+    req = data["requirements"]
+    print("\nwhat a host machine needs (resources/requirements.json):" if req else
+          "\nwhat a host machine needs: not stated (no resources/requirements.json)")
+    for line in _host_lines(req or {}) if req else []:
+        for part in textwrap.wrap(line, width - 2, subsequent_indent="    "):
+            print(f"  {part}")
     return EXIT_OK
 
 
@@ -171,6 +304,40 @@ def _read_columns(path):
         raise ScenarioError(f"{path}: {error}") from None
 
 
+def column_units(csv_path: Path) -> dict:
+    """column -> unit of a result CSV, from the <name>.metadata.json beside it (the logged
+    variables' units, or the unit each was logged in); {} where that cannot be told."""
+    import json
+
+    from ..core.model_description import read
+    from ..core.scenario import Logging
+    from ..errors import ScenarioError
+    meta_path = csv_path.with_name(csv_path.name[:-len(".csv")] + ".metadata.json") \
+        if csv_path.name.endswith(".csv") else None
+    if meta_path is None or not meta_path.is_file():
+        return {}
+    try:
+        meta = json.loads(meta_path.read_text())
+        if isinstance(meta.get("units"), dict):  # a master that writes them
+            return {k: v for k, v in meta["units"].items() if isinstance(v, str)}
+        logging = Logging.model_validate(meta["scenario_definition"].get("logging") or {})
+        fmus = {name: entry["path"] for name, entry in meta.get("fmus", {}).items()}
+    except (ValueError, KeyError, TypeError, AttributeError):
+        return {}
+    units, interfaces = {}, {}
+    for column, dotted, unit in logging.columns():
+        component, _, variable = dotted.partition(".")
+        if unit is None and component in fmus:
+            try:
+                interface = interfaces.get(component) or interfaces.setdefault(component, read(fmus[component]))
+                unit = interface.variables[variable].unit if variable in interface.variables else None
+            except ScenarioError:
+                unit = None
+        if unit:
+            units[column] = unit
+    return units
+
+
 def cmd_compare(args) -> int:
     from ..analysis.metrics import tube_compare
     from ..errors import ScenarioError
@@ -178,12 +345,23 @@ def cmd_compare(args) -> int:
     signals = args.signal or [k for k in ref if k != "time" and k in other]
     if not signals:
         raise ScenarioError(f"{args.reference} and {args.result} have no signal in common")
+    missing = [name for name in signals if name not in ref or name not in other]
+    if missing:
+        raise ScenarioError(f"signal(s) {', '.join(map(repr, missing))} not in both files (common: "
+                            f"{', '.join(k for k in ref if k != 'time' and k in other) or 'none'})")
+    units, theirs = column_units(args.reference), column_units(args.result)
+    clash = [f"{n} ({units[n]} vs {theirs[n]})" for n in signals if n in units and n in theirs and units[n] != theirs[n]]
+    if clash:
+        raise ScenarioError(f"{args.result}: logged in other units than {args.reference}: {', '.join(clash)}; "
+                            f"log both in one unit ([logging.variables] column = {{ variable, unit }})")
     failed = False
+    width = max(len(n) for n in signals)
+    print(f"tube: abs_tol {args.abs_tol:g} (in each signal's unit) + rel_tol {args.rel_tol:g} * |reference|, "
+          f"time_tol {args.time_tol:g} s")
     for name in signals:
-        if name not in ref or name not in other:
-            raise ScenarioError(f"signal {name!r} is not in both files")
         r = tube_compare(ref["time"], ref[name], other["time"], other[name], abs_tol=args.abs_tol,
                          rel_tol=args.rel_tol, time_tol=args.time_tol)
         failed |= not r["passed"]
-        print(f"{'ok  ' if r['passed'] else 'FAIL'} {name:40s} max deviation {r['max_deviation']:.3g}")
+        unit = units.get(name) or theirs.get(name) or "(unit unknown)"
+        print(f"{'ok  ' if r['passed'] else 'FAIL'} {name:{width}s}  max deviation {r['max_deviation']:.3g} {unit}")
     return EXIT_COMPARE_FAILED if failed else EXIT_OK

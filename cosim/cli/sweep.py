@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED
+from .common import EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED, fmus_folder, scenario_folders, scenario_path
 
 # the library's choices, repeated so that `nfad --help` does not import pydantic and dask;
 # tests/cosim/cli checks that they are the library's
@@ -31,32 +31,38 @@ def add_parsers(sub, root: Path) -> None:
     p.add_argument("--format", choices=TABLE_FORMATS, default="csv", help="table format (default csv)")
     p.add_argument("--isolation", choices=ISOLATIONS, default="worker",
                    help="run each case in the worker process (default, faster) or in a fresh subprocess")
-    p.add_argument("--scenarios", type=Path, default=root / "scenarios",
-                   help="where named sweeps (sweeps/NAME.toml) and base scenarios are")
+    p.add_argument("--scenarios", type=Path, default=None,
+                   help="where named sweeps (sweeps/NAME.toml) and base scenarios are (default: ./scenarios, "
+                        "then $NFAD_SCENARIOS, then the installed project's scenarios/)")
     p.add_argument("--dry-run", action="store_true", help="check the sweep against the FMUs and list the cases")
     p.add_argument("--no-plots", action="store_true", help="do not draw PNGs")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
 
-def sweep_path(text: str, scenarios: Path) -> Path:
-    """``text`` if it is a file, else ``scenarios/sweeps/<text>.toml`` or ``scenarios/<text>.toml``."""
-    path = Path(text)
-    if path.is_file():
-        return path
-    for named in (scenarios / "sweeps" / f"{text}.toml", scenarios / f"{text}.toml"):
-        if named.is_file():
-            return named
-    return path
+def sweep_path(text: str, folders) -> Path:
+    """``text`` if it is a file, else ``<folder>/sweeps/<text>.toml`` (else ``<folder>/<text>.toml``)
+    in the first folder that has it; the error says where it looked."""
+    from ..errors import ScenarioError
+    try:
+        return scenario_path(text, folders, sub="sweeps")
+    except ScenarioError as first:
+        try:
+            return scenario_path(text, folders)
+        except ScenarioError:
+            raise first from None
 
 
 def cmd_sweep(args) -> int:
     from ..errors import SweepError
     from ..sweep.plan import load
     from ..sweep.runner import run
-    sweep = load(sweep_path(args.sweep, args.scenarios), scenarios=args.scenarios)
+    path = sweep_path(args.sweep, scenario_folders(args.scenarios))
+    folders = scenario_folders(args.scenarios)
+    scenarios = next((f for f in folders if path.resolve().is_relative_to(f.resolve())), None)  # base scenarios there
+    sweep = load(path, scenarios=scenarios)
+    fmus = fmus_folder(args.fmus, sweep.base.folder())
     if args.dry_run:
-        fmus = Path(args.fmus).resolve() if args.fmus else sweep.base.folder().parent / "fmus"
         sweep.check(fmus)
         for case in sweep.cases():
             print(f"{case.label}  " + ", ".join(f"{k} = {v!r}" for k, v in case.values.items()))
@@ -64,7 +70,7 @@ def cmd_sweep(args) -> int:
         return EXIT_OK
     if args.workers is not None and args.workers < 1:
         raise SweepError(f"--workers {args.workers}: at least 1")
-    result = run(sweep, fmus=args.fmus, out=args.out, workers=args.workers, scheduler=args.scheduler,
+    result = run(sweep, fmus=fmus, out=args.out, workers=args.workers, scheduler=args.scheduler,
                  table_format=args.format, isolation=args.isolation, plots=not args.no_plots,
                  progress=not args.quiet, verbose=getattr(args, "verbose", False))
     counts = ", ".join(f"{n} {status}" for status, n in result.counts.items())
