@@ -23,6 +23,9 @@ def parser() -> argparse.ArgumentParser:
         epilog="exit codes: 0 ok, 1 comparison failed, 2 bad input, 3 run stopped on an FMU error "
                "(partial results written), 130 interrupted")
     p.add_argument("-v", "--verbose", action="store_true", help="show FMU log messages of every level")
+    p.add_argument("--max-unpacked", metavar="SIZE", default=None,
+                   help="the largest declared unpacked size of an FMU or SSP archive (bytes, or with k, M, G; "
+                        "default 1G, or $NFAD_MAX_UNPACKED): a larger one is refused before it is unpacked")
     sub = p.add_subparsers(dest="command", required=True)
     for group in COMMAND_GROUPS:
         group.add_parsers(sub, root)
@@ -46,6 +49,8 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(message)s")
+    if args.max_unpacked is not None:  # read by cosim.core.archive (also in sweep worker processes)
+        os.environ["NFAD_MAX_UNPACKED"] = args.max_unpacked
     try:
         return args.func(args)
     except BrokenPipeError:  # e.g. `nfad list | head`: the reader left; no traceback

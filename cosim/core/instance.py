@@ -14,7 +14,6 @@ from ctypes import byref
 from pathlib import Path
 from typing import Callable
 
-import fmpy
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -30,6 +29,7 @@ from fmpy.fmi2 import (
 )
 
 from ..errors import FmuCallError
+from . import archive
 from .model_description import FmuInterface
 
 # the C types of the batched accessors (String goes through fmpy's own methods)
@@ -84,7 +84,7 @@ class Instance:
         self.dir = Path(work_dir) / name
         if self.dir.exists():
             shutil.rmtree(self.dir)
-        fmpy.extract(str(interface.path), str(self.dir))
+        archive.extract(interface.path, self.dir)  # checked against the zip-bomb limits again
         self.slave = FMU2Slave(guid=interface.guid, unzipDirectory=str(self.dir),
                                modelIdentifier=interface.model_identifier, instanceName=name)
         _LAST_MESSAGE.pop(name, None)  # an earlier instance of that name (another run) said it

@@ -9,7 +9,7 @@ from typing import Optional
 
 import fmpy
 
-from ..errors import FmuError
+from ..errors import FmuError, ScenarioError
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -101,16 +101,16 @@ def read(path) -> FmuInterface:
     if not path.is_file():
         raise FmuError(f"{path}: no such FMU file")
     import zipfile
+
+    from . import archive as archives
     try:
         with zipfile.ZipFile(path) as archive:
             names = archive.namelist()
+            archives.check(archive, str(path))  # a zip bomb is refused here, before a run unpacks it
     except (zipfile.BadZipFile, OSError) as error:
         raise FmuError(f"{path}: not an FMU (zip) archive: {error}") from None
-    unsafe = [n for n in names if n.startswith(("/", "\\")) or ".." in n.replace("\\", "/").split("/")
-              or (len(n) > 1 and n[1] == ":")]
-    if unsafe:
-        raise FmuError(f"{path}: unsafe entries that would be written outside the extraction folder: "
-                       f"{', '.join(unsafe[:5])}")
+    except ScenarioError as error:
+        raise FmuError(str(error)) from None
     try:
         md = fmpy.read_model_description(str(path), validate=True)
     except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for broken archives / XML

@@ -32,6 +32,7 @@ from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
 from ..core import system as system_mod
+from ..core.archive import extract
 from ..core.scenario import Scenario, from_dict
 from ..errors import ScenarioError
 from ._common import link_conversions, same_conversion
@@ -385,15 +386,9 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
     else:
         folder = Path(work_dir)
         folder.mkdir(parents=True, exist_ok=True)
-        try:
-            with zipfile.ZipFile(archive) as z:
-                for member in z.namelist():
-                    target = (folder / member).resolve()
-                    if not str(target).startswith(str(folder.resolve())):
-                        raise ScenarioError(f"{where}: entry {member!r} would be written outside the folder")
-                z.extractall(folder)
-        except zipfile.BadZipFile as error:
-            raise ScenarioError(f"{where}: not an SSP archive: {error}") from None
+        if not zipfile.is_zipfile(archive):
+            raise ScenarioError(f"{where}: not an SSP archive (not a zip file)")
+        extract(archive, folder, where)  # refuses unsafe paths and zip bombs before unpacking anything
         ssd = folder / "SystemStructure.ssd"
     if not ssd.is_file():
         raise ScenarioError(f"{where}: has no SystemStructure.ssd")
