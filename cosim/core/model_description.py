@@ -51,8 +51,8 @@ class FmuInterface:
     units: dict = field(repr=False)  # name -> UnitDefinition
 
     def variable(self, name: str, owner: str = "", causality: Optional[str] = None) -> Variable:
-        """The variable ``name``; a KeyError with close names (those of ``causality`` first,
-        e.g. inputs for a connection's ``to``) if there is none."""
+        """The variable ``name``; a KeyError with the close names (of ``causality`` only, if given:
+        inputs for a connection's ``to``) if there is none."""
         try:
             return self.variables[name]
         except KeyError:
@@ -76,15 +76,10 @@ def close_names(name: str, candidates, limit: int = 3) -> list:
 
 
 def did_you_mean(name: str, variables: dict, causality: Optional[str] = None) -> str:
-    """"; did you mean X?" for the close names of ``variables`` (name -> Variable), those of
-    ``causality`` ranked first (and only those, if any is close); "" when nothing is close."""
-    wanted = [n for n, v in variables.items() if causality is None or v.causality == causality]
-    close = close_names(name, wanted) or (close_names(name, variables) if causality else [])
-    if not close:
-        return ""
-    shown = [f"{n} ({variables[n].causality})" if causality and variables[n].causality != causality else n
-             for n in close]
-    return f"; did you mean {' or '.join(shown)}?"
+    """"; did you mean X?" for the close names of ``variables`` (name -> Variable), only among
+    those of ``causality`` if given (a connection's ``to`` is an input); "" when none is close."""
+    close = close_names(name, [n for n, v in variables.items() if causality is None or v.causality == causality])
+    return f"; did you mean {' or '.join(close)}?" if close else ""
 
 
 def sha256_of(path: Path) -> str:

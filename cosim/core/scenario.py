@@ -350,41 +350,45 @@ def _where(location: tuple) -> str:
     return text
 
 
-def _models_in(annotation) -> list:
-    """The pydantic model classes an annotation can hold, looking through Optional, Union,
-    list and dict (the value type)."""
+def _models_in(annotation) -> tuple:
+    """(the pydantic model classes an annotation can hold, whether they sit under a dict's
+    user-named keys), looking through Optional, Union, list and dict."""
     import typing
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return [annotation]
+        return [annotation], False
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
     if origin is None:
-        return []
-    if origin is dict:
-        args = args[1:]
-    return [m for a in args for m in _models_in(a)]
+        return [], False
+    under_dict = origin is dict
+    models = []
+    for a in (args[1:] if under_dict else args):
+        found, nested = _models_in(a)
+        models += found
+        under_dict |= nested
+    return models, under_dict
 
 
 def keys_at(location: tuple, model=None) -> list:
     """The keys a scenario file may use at ``location`` (a pydantic location without its last
-    part): field names (by alias), or [] where the keys are the user's own (components, ...)."""
-    models = [model or Scenario]
+    part): field names (by alias), or [] where the keys are the user's own (component names)."""
+    models, user_keys = [model or Scenario], False
     for part in location:
         if _is_tag(part):
             models = [m for m in models if m.__name__ == part] or models
+        elif isinstance(part, int):
             continue
-        if isinstance(part, int):
-            continue
-        found = []
-        for m in models:
-            field = next((f for n, f in m.model_fields.items() if (f.alias or n) == part), None)
-            if field is not None:
-                found += _models_in(field.annotation)
-        if not found:  # a user's key (a component's name): the models below are the dict's values
-            found = [m for m in models if m in (Component, Quantity, Logged)] or []
-            if not found:
+        elif user_keys:  # a component's name, a parameter's name ...: the models stay the dict's values
+            user_keys = False
+        else:
+            fields = [f for m in models for n, f in m.model_fields.items() if (f.alias or n) == part]
+            found = [_models_in(f.annotation) for f in fields]
+            models = [m for ms, _ in found for m in ms]
+            user_keys = any(d for _, d in found)
+            if not models:
                 return []
-        models = found
-    return sorted({f.alias or n for m in models for n, f in m.model_fields.items() if n != "source"})
+    if user_keys:
+        return []
+    return sorted({f.alias or n for m in models for n, f in m.model_fields.items() if not f.exclude})
 
 
 def _message(problem: dict) -> str:

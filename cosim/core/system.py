@@ -125,7 +125,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                             f"(components: {', '.join(sorted(interfaces))})")
             return None
         try:
-            # "did you mean" ranks outputs first for a connection's from, inputs for its to
+            # "did you mean" offers outputs for a connection's from, inputs for its to
             wanted = "output" if where.endswith(".from") else "input" if where.endswith(".to") else None
             return Endpoint(component, interfaces[component].variable(variable, component, wanted))
         except KeyError as error:

@@ -58,6 +58,12 @@ def resolve(unit: str, definitions: dict) -> UnitDefinition | None:
     return KNOWN.get(unit)
 
 
+def in_base_units(unit: UnitDefinition) -> str:
+    """A unit's quantity in base unit names ("rad/s", "m.s-2", "1"), for messages."""
+    parts = [b if e == 1 else f"{b}{e}" for b, e in zip(BASE_UNITS, unit.exponents) if e]
+    return "in " + ".".join(parts) if parts else "dimensionless"
+
+
 def conversion(from_unit, from_definitions, to_unit, to_definitions, what: str) -> Conversion:
     """The conversion from one end's unit to the other's; UnitError names both ends."""
     if from_unit == to_unit:
@@ -71,6 +77,6 @@ def conversion(from_unit, from_definitions, to_unit, to_definitions, what: str) 
         raise UnitError(f"{what}: unit {unknown!r} is not defined by its FMU and is not a known unit; "
                         f"cannot convert {from_unit!r} -> {to_unit!r}")
     if a.exponents != b.exponents:
-        raise UnitError(f"{what}: {from_unit!r} and {to_unit!r} are different quantities "
-                        f"(base units {a.exponents} vs {b.exponents}, order {BASE_UNITS})")
+        raise UnitError(f"{what}: {from_unit!r} ({in_base_units(a)}) and {to_unit!r} ({in_base_units(b)}) "
+                        f"are different quantities: they do not convert")
     return Conversion(a.factor / b.factor, (a.offset - b.offset) / b.factor)
