@@ -46,14 +46,32 @@ def add_parsers(sub, root: Path) -> None:
     p.set_defaults(func=cmd_export_cross_check)
 
 
+def _also_unsaid(write, logging: bool):
+    """``write`` whose list of what was not exported also names the scenario's logging (SSP
+    has no form for it) and metrics (neither SSP nor OSP has): `nfad run` of the export logs
+    every output and takes the metrics of the scenario of the same name, where it finds it."""
+    def wrapped(scenario, fmus, out):
+        written, skipped = write(scenario, fmus, out)
+        skipped = list(skipped)
+        if logging and scenario.logging.variables:
+            skipped.append(f"logging ({len(scenario.logging.columns())} columns): SSP has no logging; "
+                           f"`nfad run` of the archive logs every output as component.variable")
+        if scenario.metrics:
+            skipped.append(f"metrics ({', '.join(scenario.metrics)}): not part of the format; `nfad run` of it "
+                           f"takes them from the scenario named {scenario.name!r} if it finds it "
+                           f"(./scenarios, $NFAD_SCENARIOS, the project's) and their columns are logged")
+        return written, skipped
+    return wrapped
+
+
 def cmd_export_ssp(args) -> int:
     from ..interop import ssp
-    return run_export(args, ssp.export, "{name}.ssp")
+    return run_export(args, _also_unsaid(ssp.export, logging=True), "{name}.ssp")
 
 
 def cmd_export_osp(args) -> int:
     from ..interop import osp
-    return run_export(args, osp.export, "{name}_osp",
+    return run_export(args, _also_unsaid(osp.export, logging=False), "{name}_osp",
                       hint=lambda structure: f"run it: nfad run {structure.parent}, or cosim run {structure.parent}")
 
 
