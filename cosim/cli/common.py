@@ -32,7 +32,7 @@ def scenario_folders(given: Optional[Path] = None) -> list:
     return unique
 
 
-def scenario_path(text: str, folders, suffix: str = ".toml", sub: str = "") -> Path:
+def scenario_path(text: str, folders, suffix: str = ".toml", sub: str = "", what: str = "scenario") -> Path:
     """``text`` if it is a file or folder, else ``<folder>/<sub>/<text><suffix>`` in the first
     folder that has it; a ScenarioError saying where it looked (and the close names) if none."""
     from ..core.model_description import close_names
@@ -47,13 +47,13 @@ def scenario_path(text: str, folders, suffix: str = ".toml", sub: str = "") -> P
             return named
     looked = ", ".join(str(folder / sub) for folder in folders)
     if path.suffix or len(path.parts) > 1:
-        raise ScenarioError(f"{text}: no such file (and no scenario of that name in {looked})")
+        raise ScenarioError(f"{text}: no such {what} file (nor a {what} of that name in {looked})")
     names = sorted({p.stem for folder in folders for p in (folder / sub).glob(f"*{suffix}")})
     close = close_names(text, names)
     hint = f"; did you mean {' or '.join(close)}?" if close else (
         f"; there: {', '.join(names)}" if 0 < len(names) <= 15 else "; `nfad list` shows them" if names
         else f"; none there (give --scenarios or set {SCENARIOS_VAR})")
-    raise ScenarioError(f"no scenario {text!r}: not a file, and not in {looked}{hint}")
+    raise ScenarioError(f"no {what} {text!r}: not a file, and not in {looked}{hint}")
 
 
 def fmus_folder(given: Optional[Path], scenario_folder: Path) -> Path:

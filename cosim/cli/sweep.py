@@ -45,10 +45,10 @@ def sweep_path(text: str, folders) -> Path:
     in the first folder that has it; the error says where it looked."""
     from ..errors import ScenarioError
     try:
-        return scenario_path(text, folders, sub="sweeps")
+        return scenario_path(text, folders, sub="sweeps", what="sweep")
     except ScenarioError as first:
         try:
-            return scenario_path(text, folders)
+            return scenario_path(text, folders, what="sweep")
         except ScenarioError:
             raise first from None
 
