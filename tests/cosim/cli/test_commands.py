@@ -70,11 +70,12 @@ def test_cli_list(tmp_path):
     r = cli("list", "--scenarios", tmp_path)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
-    assert lines[0].startswith("bad") and "INVALID" in lines[0] and "missing key" in lines[0]
-    assert lines[1].startswith("good") and lines[1].endswith("a good one")
+    assert lines[0] == f"{tmp_path}: 2 scenarios"  # where it looked
+    assert lines[1].split()[0] == "bad" and "INVALID" in lines[1] and "missing key" in lines[1]
+    assert lines[2].split()[0] == "good" and lines[2].endswith("a good one")
     r = cli("list")  # the repository's scenarios
     assert r.returncode == 0
-    names = {line.split()[0] for line in r.stdout.splitlines()}
+    names = {line.split()[0] for line in r.stdout.splitlines()[1:] if line.startswith("  ")}
     assert {"course_change", "steering_step"} <= names and "INVALID" not in r.stdout
 
 

@@ -115,7 +115,7 @@ def test_different_quantities_are_refused_naming_both_ends(check):
     data["connections"].append({"from": "ship.position_north", "to": "ship.current_velocity_north"})
     text = check(data)
     assert "ship.position_north [m] -> ship.current_velocity_north [m/s]" in text
-    assert "'m' and 'm/s' are different quantities" in text
+    assert "'m' (in m) and 'm/s' (in m.s-1) are different quantities" in text
 
 
 def test_a_parameter_in_an_unknown_unit(check):
