@@ -73,7 +73,7 @@ def run_scenario(name: str, fmus: Path | None, out: Path, scenarios: Path | None
     """``nfad run NAME --no-plots -q`` in a subprocess: {scenario, wall_s, rows, exit}."""
     args = [sys.executable, "-m", "cosim.cli", "run", str(name), "--out", str(out), "--no-plots", "-q"]
     if fmus is not None:
-        args += ["--fmus", str(fmus)]
+        args += ["--fmus", str(Path(fmus).resolve())]
     if scenarios is not None:
         args += ["--scenarios", str(scenarios)]
     started = time.perf_counter()
