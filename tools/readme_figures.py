@@ -94,7 +94,7 @@ def run_times_block(runs: list, measured_on: str) -> str:
     lines = ["| scenario | `nfad run NAME --no-plots` | rows written |", "|---|---|---|"]
     lines += [f"| `{r['scenario']}` | {r['wall_s']:.1f} s | {r['rows']} |" for r in runs]
     lines += ["", f"Measured by `python tools/readme_figures.py` on {measured_on}, one run each, start-up "
-                  f"included (plots add about a second per figure)."]
+                  f"included, plots not drawn."]
     return "\n".join(lines)
 
 
