@@ -9,7 +9,7 @@ from typing import Optional
 
 import fmpy
 
-from ..errors import FmuError
+from ..errors import FmuError, ScenarioError
 
 BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
@@ -50,16 +50,36 @@ class FmuInterface:
     variables: dict = field(repr=False)  # name -> Variable
     units: dict = field(repr=False)  # name -> UnitDefinition
 
-    def variable(self, name: str, owner: str = "") -> Variable:
+    def variable(self, name: str, owner: str = "", causality: Optional[str] = None) -> Variable:
+        """The variable ``name``; a KeyError with the close names (of ``causality`` only, if given:
+        inputs for a connection's ``to``) if there is none."""
         try:
             return self.variables[name]
         except KeyError:
-            import difflib
-            close = difflib.get_close_matches(name, list(self.variables), n=5, cutoff=0.6)
-            close += sorted(n for n in self.variables if n not in close
-                            and (name.lower() in n.lower() or n.lower() in name.lower()))
-            hint = f"; did you mean {', '.join(close[:5])}?" if close else ""
+            hint = did_you_mean(name, self.variables, causality)
             raise KeyError(f"{owner or self.path.name} has no variable {name!r}{hint}") from None
+
+
+def close_names(name: str, candidates, limit: int = 3) -> list:
+    """The candidates close to ``name`` (difflib ratio >= 0.75, or one contains the other
+    and is at least half as long), closest first; empty when nothing is close."""
+    import difflib
+    low = name.lower()
+    scored = []
+    for c in candidates:
+        ratio = difflib.SequenceMatcher(None, low, c.lower()).ratio()
+        contains = len(low) >= 3 and (low in c.lower() or c.lower() in low) \
+            and min(len(low), len(c)) * 2 >= max(len(low), len(c))
+        if ratio >= 0.75 or contains:
+            scored.append((-(ratio + contains), c))
+    return [c for _, c in sorted(scored)[:limit]]
+
+
+def did_you_mean(name: str, variables: dict, causality: Optional[str] = None) -> str:
+    """"; did you mean X?" for the close names of ``variables`` (name -> Variable), only among
+    those of ``causality`` if given (a connection's ``to`` is an input); "" when none is close."""
+    close = close_names(name, [n for n, v in variables.items() if causality is None or v.causality == causality])
+    return f"; did you mean {' or '.join(close)}?" if close else ""
 
 
 def sha256_of(path: Path) -> str:
@@ -76,16 +96,16 @@ def read(path) -> FmuInterface:
     if not path.is_file():
         raise FmuError(f"{path}: no such FMU file")
     import zipfile
+
+    from . import archive as archives
     try:
         with zipfile.ZipFile(path) as archive:
             names = archive.namelist()
+            archives.check(archive, str(path))  # a zip bomb is refused here, before a run unpacks it
     except (zipfile.BadZipFile, OSError) as error:
         raise FmuError(f"{path}: not an FMU (zip) archive: {error}") from None
-    unsafe = [n for n in names if n.startswith(("/", "\\")) or ".." in n.replace("\\", "/").split("/")
-              or (len(n) > 1 and n[1] == ":")]
-    if unsafe:
-        raise FmuError(f"{path}: unsafe entries that would be written outside the extraction folder: "
-                       f"{', '.join(unsafe[:5])}")
+    except ScenarioError as error:
+        raise FmuError(str(error)) from None
     try:
         md = fmpy.read_model_description(str(path), validate=True)
     except Exception as error:  # noqa: BLE001 - fmpy raises many kinds for broken archives / XML
