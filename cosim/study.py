@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .analysis import metrics
 from .analysis.evaluate import evaluate_run, headline
-from .analysis.plots import overlay_plots, run_plots
+from .analysis.plots import against_plot, column_units, deviation_plot, overlay_plots, run_plots
 from .analysis.tables import markdown_table
 from .core.recorder import read_csv
 from .core.scenario import Scenario
@@ -18,7 +18,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
     """Run every variant of the scenario; write a table (CSV and Markdown) and plots."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, runs, lines = [], [], []
+    rows, runs, lines, cases, units = [], [], [], [], []
     for variant in scenario.variants:
         case = scenario.with_variant(variant)
         sim = Simulation(case, fmus=fmus, out=out / case.name)
@@ -29,6 +29,8 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
         row.update((key, value) for _, key, value in headline(results))
         rows.append(row)
         runs.append((variant, columns))
+        cases.append((case, variant.label, columns))
+        units.append(column_units(sim.system))
     if scenario.compare is not None:
         lines += _compare_variants(scenario, runs, rows)
     keys = list(dict.fromkeys(k for r in rows for k in r))
@@ -42,10 +44,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
     lines.append(f"table: {table_csv}")
     lines.append(table_md.read_text())
     if plots:
-        lines += [f"plot: {p}" for p in overlay_plots(scenario, runs, out)]
-        for variant, columns in runs:
-            case = scenario.with_variant(variant)
-            lines += [f"plot: {p}" for p in run_plots(case, columns, out / case.name)]
+        lines += [f"plot: {p}" for p in _study_figures(scenario, cases, units, rows, out)]
     return lines
 
 
@@ -66,3 +65,14 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
             lines.append(f"  {variant.label}: {signal}: {'inside' if result['passed'] else 'OUTSIDE'} the "
                          f"tube, max deviation {result['max_deviation']:.3g}")
     return lines
+
+
+def _study_figures(scenario: Scenario, cases: list, units: list, rows: list, out: Path) -> list[Path]:
+    """The study's figures (overlays, deviation from the reference, metrics against a
+    parameter) and each case's own, titled with the case's label, not the study's."""
+    written = list(overlay_plots(scenario, cases, out, units))
+    written += [p for p in (deviation_plot(scenario, cases, out, units),
+                            against_plot(scenario, scenario.variants, rows, out)) if p is not None]
+    for (case, label, columns), case_units in zip(cases, units):
+        written += run_plots(case, columns, out / case.name, case_units, title=f"{scenario.name}: {label}")
+    return written

@@ -20,7 +20,7 @@ from pathlib import Path
 from ..core.metric_kinds import HEADLINE
 from ..core.recorder import read_csv
 from . import metrics
-from .plots import run_plots
+from .plots import column_units, run_plots
 
 
 def _course_keeping(scenario, t, col, spec):
@@ -87,5 +87,5 @@ def after_run(sim, plots: bool = True) -> list[str]:
     lines = [f"metrics: {path}"]
     lines += [f"  {kind}.{key} = {value:.6g}" for kind, key, value in headline(results)]
     if plots:
-        lines += [f"plot: {p}" for p in run_plots(scenario, columns, sim.out)]
+        lines += [f"plot: {p}" for p in run_plots(scenario, columns, sim.out, column_units(sim.system))]
     return lines

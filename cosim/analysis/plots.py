@@ -1,81 +1,422 @@
-"""The PNGs of a run and of a study (Fig. 5.2 / 5.3 of the paper redrawn). matplotlib is
-imported when a plot is drawn (Agg backend, no display)."""
+"""The PNGs of a run and of a study, in the words and units of a marine control engineer's
+report (docs/figures.md). matplotlib is imported when a plot is drawn (Agg backend, no display).
+
+* ``run_plots``: one figure per metric kind of a run (heading, yaw rate for a pull-out, the
+  rudder: actual angle and order where both are logged), and the track of a manoeuvre with
+  its start marker and, for a turning circle, the advance, transfer and tactical diameter.
+* ``overlay_plots``: a study's heading of every case on one axes (colour and line style per
+  case; the set point, the +-``band_deg`` band and a zoom near the set point), and its rudder
+  (a panel per case, actual angle and order): the paper's Fig. 5.2 / 5.3 for steering_step.
+* ``deviation_plot``: a tube comparison's |deviation| from the reference case on a log axis,
+  with the tolerance, so a 3e-7 rad difference is as visible as a 0.1 rad one.
+* ``against_plot``: a study's metrics against a parameter its cases set (sea_states).
+
+Every logged column is read in the unit it was logged in (``column_units``) and converted to
+the unit drawn (``in_unit``), so a heading logged in deg is not converted twice.
+"""
 from __future__ import annotations
 
+import math
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
-from ..core.scenario import Scenario
+from ..core import units as _units
+from ..core.scenario import Scenario, slug
+
+STYLES = ("-", "--", "-.", ":")
+
+# result keys -> plain words and unit (what a report's axis says); other keys: see metric_label
+METRIC_LABELS = {
+    "J_deg2": "rudder energy J = sum of squared orders [deg²]",
+    "steering_operations": "steering operations",
+    "rudder_changes": "rudder order changes",
+    "integral_delta_sq_rad2s": "integral of rudder angle² [rad²·s]",
+    "rudder_travel_rad": "rudder travel [rad]",
+    "overshoot_deg": "overshoot [deg]",
+    "rise_time_s": "rise time [s]",
+    "settling_time_s": "settling time (±2 deg) [s]",
+    "heading_rms_deg": "heading error RMS [deg]",
+    "advance_m": "advance [m]", "transfer_m": "transfer [m]", "tactical_diameter_m": "tactical diameter [m]",
+    "steady_turning_diameter_m": "steady turning diameter [m]",
+    "residual_yaw_rate_deg_s": "residual yaw rate [deg/s]",
+    "yaw_rate_at_release_deg_s": "yaw rate at release [deg/s]",
+    "time_constant_s": "time constant [s]",
+    "first_overshoot_deg": "first overshoot [deg]", "second_overshoot_deg": "second overshoot [deg]",
+    "initial_turning_time_s": "initial turning time [s]", "time_to_check_yaw_s": "time to check yaw [s]",
+    "period_s": "period [s]",
+    "wall_time_s": "wall time [s]",
+}
+_SUFFIXES = (("_deg2", "deg²"), ("_rad2s", "rad²·s"), ("_deg_s", "deg/s"), ("_deg", "deg"), ("_rad", "rad"),
+             ("_kn", "kn"), ("_m", "m"), ("_L", "ship lengths"), ("_s", "s"))
 
 
-def run_plots(scenario: Scenario, columns: dict, out: Path) -> list[Path]:
-    """The heading and rudder of every metric with a heading, and the track; the files written."""
+def metric_label(key: str) -> str:
+    """A result key in words with its unit: 'J_deg2' -> 'rudder energy J = ... [deg²]'."""
+    if key in METRIC_LABELS:
+        return METRIC_LABELS[key]
+    for suffix, unit in _SUFFIXES:
+        if key.endswith(suffix) and len(key) > len(suffix):
+            return f"{key[:-len(suffix)].replace('_', ' ')} [{unit}]"
+    return key.replace("_", " ")
+
+
+def plain(name: str) -> str:
+    """A column or 'component.variable' name in words: 'disturbances.sea_state' -> 'sea state'."""
+    return name.rpartition(".")[2].replace("_", " ")
+
+
+# --- units -------------------------------------------------------------------------------
+
+def column_units(system) -> dict:
+    """{logged column: its unit} of a built System: the logging table's unit where it gives
+    one, else the logged variable's declared unit (None: none declared)."""
+    asked = {column: unit for column, _, unit in system.scenario.logging.columns()}
+    return {column: asked.get(column) or e.variable.unit
+            for (column, _), e in zip(system.columns, system.logged)}
+
+
+def in_unit(columns: dict, units: Optional[dict], name: str, wanted: str) -> np.ndarray:
+    """Logged column ``name`` in unit ``wanted``, from the unit it was logged in
+    (``units[name]``). A column without a known unit is taken as SI (rad, rad/s, m: what the
+    project's FMUs declare). The one unit conversion of the plots."""
+    values = np.asarray(columns[name], dtype=float)
+    have = (units or {}).get(name)
+    if have == wanted:
+        return values
+    target = _units.resolve(wanted, {})
+    if have is None:
+        return (values - target.offset) / target.factor
+    return _units.conversion(have, {}, wanted, {}, f"plot of column {name!r}")(values)
+
+
+# --- helpers -----------------------------------------------------------------------------
+
+def _pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, path: Path, plt) -> Path:
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _rudder_columns(scenario: Scenario, kind: str, spec: dict) -> tuple[Optional[str], Optional[str]]:
+    """(actual rudder angle column, rudder order column) of a metric kind; None: not logged."""
+    actual = scenario.plots.rudder_angle
+    order = scenario.plots.rudder_order
+    if kind == "course_keeping" and order is None:
+        order = spec.get("rudder")
+    if kind == "zigzag" and actual is None:
+        actual = spec.get("rudder")
+    if order == actual:
+        order = None
+    return actual, order
+
+
+def _setpoint_band(ax, setpoint: float, band: float, t) -> None:
+    ax.axhline(setpoint, ls="--", c="k", lw=0.8, label=f"ordered course ({setpoint:g} deg)")
+    if band > 0:
+        ax.axhspan(setpoint - band, setpoint + band, color="tab:green", alpha=0.12, lw=0,
+                   label=f"±{band:g} deg band")
+
+
+def _zoom(ax, plots, setpoint: float, traces: list) -> None:
+    """An inset with the set point +- zoom_deg from the first entry into that range on."""
+    zoom = plots.zoom_deg
+    if not zoom:
+        return
+    starts = []
+    for t, y, _ in traces:
+        inside = np.nonzero(np.abs(y - setpoint) <= zoom)[0]
+        if inside.size:
+            starts.append(t[inside[0]])
+    if not starts:
+        return
+    t0, t1 = min(starts), max(t[-1] for t, _, _ in traces)
+    if not t1 > t0:
+        return
+    inset = ax.inset_axes([0.45, 0.08, 0.52, 0.5])
+    for t, y, style in traces:
+        inset.plot(t, y, **style)
+    inset.axhline(setpoint, ls="--", c="k", lw=0.8)
+    if plots.band_deg > 0:
+        inset.axhspan(setpoint - plots.band_deg, setpoint + plots.band_deg, color="tab:green", alpha=0.12, lw=0)
+    inset.set_xlim(t0, t1)
+    inset.set_ylim(setpoint - zoom, setpoint + zoom)
+    inset.set_title(f"zoom: set point ±{zoom:g} deg", fontsize=7)
+    inset.tick_params(labelsize=7)
+    inset.grid(True, alpha=0.3)
+    inset.set_label("zoom")
+
+
+# --- one run -----------------------------------------------------------------------------
+
+def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict] = None,
+              title: Optional[str] = None) -> list[Path]:
+    """A figure per metric kind (``<name>_<kind>.png``) and the track (``<name>_track.png``);
+    ``title`` heads them (default: the scenario's description); the files written."""
+    plt = _pyplot()
+    out = Path(out)
+    title = title or scenario.description or scenario.name
     written = []
-    t = columns["time"]
+    t = np.asarray(columns["time"], dtype=float)
     for kind, spec in scenario.metrics.items():
-        if {"heading"} <= spec.keys():
-            fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
-            axes[0].plot(t, np.degrees(columns[spec["heading"]]), label=spec["heading"])
-            if "setpoint_deg" in spec:
-                axes[0].axhline(spec["setpoint_deg"], ls="--", c="k", lw=0.8, label="ordered course")
-            axes[0].set_ylabel("heading [deg]")
-            axes[0].legend(loc="best")
-            rudder = spec.get("rudder")
-            if rudder:
-                axes[1].plot(t, np.degrees(columns[rudder]), label=rudder)
-                axes[1].set_ylabel("rudder [deg]")
-                axes[1].legend(loc="best")
-            axes[1].set_xlabel("time [s]")
-            fig.suptitle(f"{scenario.name}: {scenario.description}", fontsize=9)
-            path = out / f"{scenario.name}_{kind}.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            written.append(path)
-        if {"north", "east"} <= spec.keys():
-            fig, ax = plt.subplots(figsize=(6, 6))
-            ax.plot(columns[spec["east"]], columns[spec["north"]])
-            ax.set_xlabel("east [m]")
-            ax.set_ylabel("north [m]")
-            ax.set_aspect("equal")
-            ax.grid(True)
-            ax.set_title(f"{scenario.name}: track", fontsize=9)
-            path = out / f"{scenario.name}_track.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            written.append(path)
-    return written
-
-
-
-
-def overlay_plots(scenario: Scenario, runs: list, out: Path) -> list[Path]:
-    """Heading and rudder of every variant on one figure each (Fig. 5.2 / 5.3 style)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    written = []
-    spec = next((s for s in scenario.metrics.values() if "heading" in s), None)
-    if spec is None:
-        return written
-    for key, label, name in (("heading", "heading [deg]", "heading"), ("rudder", "rudder [deg]", "rudder")):
-        if key not in spec:
+        if "heading" not in spec:
             continue
-        fig, ax = plt.subplots(figsize=(9, 4.5))
-        for variant, columns in runs:
-            ax.plot(columns["time"], np.degrees(columns[spec[key]]), label=variant.label, lw=1.0)
-        if key == "heading" and "setpoint_deg" in spec:
-            ax.axhline(spec["setpoint_deg"], ls="--", c="k", lw=0.8)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        ax.legend()
-        ax.set_title(f"{scenario.name}: {name} ({spec[key]})", fontsize=9)
-        path = out / f"{scenario.name}_{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        actual, order = _rudder_columns(scenario, kind, spec)
+        panels = ["heading"] + (["yaw_rate"] if "yaw_rate" in spec else []) + \
+            (["rudder"] if actual or order else [])
+        fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(9, 2.6 + 2.2 * len(panels)), squeeze=False)
+        axes = dict(zip(panels, axes[:, 0]))
+        heading = in_unit(columns, units, spec["heading"], "deg")
+        ax = axes["heading"]
+        ax.plot(t, heading, c="tab:blue", lw=1.2, label=plain(spec["heading"]))
+        if "setpoint_deg" in spec:
+            setpoint = float(spec["setpoint_deg"])
+            _setpoint_band(ax, setpoint, scenario.plots.band_deg, t)
+            _zoom(ax, scenario.plots, setpoint, [(t, heading, dict(c="tab:blue", lw=1.0))])
+        if kind == "zigzag":
+            a = float(spec["angle_deg"])
+            for level in (a, -a):
+                ax.axhline(level, ls=":", c="k", lw=0.8)
+        ax.set_ylabel("heading [deg]")
+        if "yaw_rate" in spec:
+            ay = axes["yaw_rate"]
+            ay.plot(t, in_unit(columns, units, spec["yaw_rate"], "deg/s"), c="tab:purple", lw=1.2,
+                    label=plain(spec["yaw_rate"]))
+            ay.axhline(0.0, c="k", lw=0.5)
+            ay.set_ylabel("yaw rate [deg/s]")
+        if "release_time" in spec:
+            for name in panels:
+                axes[name].axvline(float(spec["release_time"]), c="tab:red", ls="--", lw=0.8,
+                                   label=f"rudder released (t = {float(spec['release_time']):g} s)")
+        if "rudder" in axes:
+            ar = axes["rudder"]
+            if actual:
+                ar.plot(t, in_unit(columns, units, actual, "deg"), c="tab:blue", lw=1.2, label="rudder angle (actual)")
+            if order:
+                ar.step(t, in_unit(columns, units, order, "deg"), where="post", c="tab:orange", ls="--", lw=1.0,
+                        label="rudder order")
+            ar.set_ylabel("rudder [deg]")
+        for ax in axes.values():
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
+        axes[panels[-1]].set_xlabel("time [s]")
+        fig.suptitle(f"{title}: {kind.replace('_', ' ')}", fontsize=10)
+        fig.tight_layout()
+        written.append(_save(fig, out / f"{scenario.name}_{kind}.png", plt))
+        if {"north", "east"} <= spec.keys():
+            written.append(track_plot(scenario, columns, kind, spec, out, title, units))
     return written
+
+
+def track_plot(scenario: Scenario, columns: dict, kind: str, spec: dict, out: Path, title: str,
+               units: Optional[dict] = None) -> Path:
+    """North against east with the start marker; for a turning circle the execute point, the
+    advance, transfer (at 90 deg) and tactical diameter (at 180 deg) of ``metrics.turning_circle``."""
+    plt = _pyplot()
+    t = np.asarray(columns["time"], dtype=float)
+    north = in_unit(columns, units, spec["north"], "m")
+    east = in_unit(columns, units, spec["east"], "m")
+    fig, ax = plt.subplots(figsize=(9.5, 7))
+    ax.plot(east, north, c="tab:blue", lw=1.2, label="track (midship)")
+    ax.plot(east[0], north[0], "o", c="tab:green", ms=8, label=f"start (t = {t[0]:g} s)")
+    ax.plot(east[-1], north[-1], "s", c="tab:red", ms=6, label=f"end (t = {t[-1]:g} s)")
+    if kind == "turning_circle":
+        _turning_annotations(ax, t, north, east, in_unit(columns, units, spec["heading"], "rad"), spec)
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    ax.set_title(f"{title}: track", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, Path(out) / f"{scenario.name}_track.png", plt)
+
+
+def _turning_annotations(ax, t, north, east, heading, spec) -> None:
+    from . import metrics
+    box = dict(boxstyle="round,pad=0.2", fc="white", ec="none", alpha=0.85)
+    t0 = float(spec.get("execute_time", 0.0))
+    r = metrics.turning_circle(t, heading, north, east, float(spec["length"]), execute_time=t0)
+    n0, e0, psi0 = (float(np.interp(t0, t, v)) for v in (north, east, np.unwrap(heading)))
+    c, s = math.cos(psi0), math.sin(psi0)
+    side = r["turn_direction"] or 1.0
+    ax.plot(e0, n0, "^", c="k", ms=8, label=f"execute (t = {t0:g} s)")
+
+    def point(x, y):  # along-track x, lateral y (towards the turn) -> (east, north)
+        return e0 + x * s + y * side * c, n0 + x * c - y * side * s
+
+    adv, tra, tac = r.get("advance_m", math.nan), r.get("transfer_m", math.nan), r.get("tactical_diameter_m", math.nan)
+    if math.isfinite(adv) and math.isfinite(tra):
+        (ea, na), (eb, nb) = point(0, 0), point(adv, 0)
+        ax.annotate("", xy=(eb, nb), xytext=(ea, na), arrowprops=dict(arrowstyle="<->", color="tab:orange"))
+        ax.text((ea + eb) / 2, (na + nb) / 2, f"advance {adv:.0f} m", bbox=box, color="tab:orange", fontsize=8,
+                ha="right" if side > 0 else "left", va="center", label="advance")
+        (ea, na), (eb, nb) = point(adv, 0), point(adv, tra)
+        ax.annotate("", xy=(eb, nb), xytext=(ea, na), arrowprops=dict(arrowstyle="<->", color="tab:purple"))
+        ax.text((ea + eb) / 2, (na + nb) / 2, f"transfer {tra:.0f} m", bbox=box, color="tab:purple", fontsize=8,
+                ha="center", va="bottom", label="transfer")
+        ax.plot(eb, nb, "o", c="tab:purple", ms=5, label="heading changed 90 deg")
+    if math.isfinite(tac):
+        x180 = float(np.interp(t0 + r.get("time_to_180deg_s", math.nan), t, (north - n0) * c + (east - e0) * s))
+        (ea, na), (eb, nb) = point(x180, 0), point(x180, tac)
+        ax.annotate("", xy=(eb, nb), xytext=(ea, na), arrowprops=dict(arrowstyle="<->", color="tab:brown"))
+        ax.text((ea + eb) / 2, (na + nb) / 2, f"tactical diameter {tac:.0f} m", bbox=box, color="tab:brown", fontsize=8,
+                ha="center", va="top", label="tactical diameter")
+        ax.plot(eb, nb, "o", c="tab:brown", ms=5, label="heading changed 180 deg")
+        ax.plot(*zip(point(0, 0), point(x180, 0)), ls=":", c="grey", lw=0.8)
+
+
+# --- a study -----------------------------------------------------------------------------
+
+def _figure_file(scenario: Scenario, title: Optional[str], what: str) -> str:
+    """'<name>_fig5_2_heading.png' for a title 'Fig. 5.2: ...', else '<name>_<what>.png'."""
+    if title and title.lower().startswith("fig"):
+        number = title.split(":")[0].split(None, 1)[-1].strip().replace(".", "_")
+        return f"{scenario.name}_fig{slug(number)}_{what}.png"
+    return f"{scenario.name}_{what}.png"
+
+
+def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[list] = None) -> list[Path]:
+    """The heading of every case on one axes and the rudder of every case (a panel each,
+    actual angle and order); ``runs`` [(case scenario, label, columns)], ``units`` a
+    ``column_units`` per run. Titles from ``[plots]`` (Fig. 5.2 / 5.3 for steering_step)."""
+    plt = _pyplot()
+    out = Path(out)
+    units = units or [None] * len(runs)
+    cases = [(case, label, columns, u, kind_spec) for (case, label, columns), u in zip(runs, units)
+             if (kind_spec := next(((k, s) for k, s in case.metrics.items() if "heading" in s), None))]
+    if not cases:
+        return []
+    plots = scenario.plots
+    written = []
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+    def style(i):
+        return dict(c=colours[i % len(colours)], ls=STYLES[i % len(STYLES)], lw=1.3)
+
+    fig, ax = plt.subplots(figsize=(10, 5.5))
+    traces = []
+    setpoint = None
+    for i, (case, label, columns, u, (kind, spec)) in enumerate(cases):
+        t = np.asarray(columns["time"], dtype=float)
+        y = in_unit(columns, u, spec["heading"], "deg")
+        ax.plot(t, y, label=label, **style(i))
+        traces.append((t, y, style(i)))
+        if "setpoint_deg" in spec:
+            setpoint = float(spec["setpoint_deg"])
+    if setpoint is not None:
+        _setpoint_band(ax, setpoint, plots.band_deg, None)
+        _zoom(ax, plots, setpoint, traces)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("heading [deg]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    heading_title = plots.heading_figure or f"{scenario.name}: heading of every case"
+    ax.set_title(heading_title, fontsize=10)
+    fig.tight_layout()
+    written.append(_save(fig, out / _figure_file(scenario, plots.heading_figure, "heading"), plt))
+
+    rudders = [(c, label, columns, u, _rudder_columns(c, kind, spec))
+               for c, label, columns, u, (kind, spec) in cases]
+    rudders = [r for r in rudders if any(r[4])]
+    if rudders:
+        fig, axes = plt.subplots(len(rudders), 1, sharex=True, sharey=True,
+                                 figsize=(10, 1.2 + 2.2 * len(rudders)), squeeze=False)
+        for i, ((case, label, columns, u, (actual, order)), ax) in enumerate(zip(rudders, axes[:, 0])):
+            t = np.asarray(columns["time"], dtype=float)
+            c = colours[[x[1] for x in cases].index(label) % len(colours)]
+            if actual:
+                ax.plot(t, in_unit(columns, u, actual, "deg"), c=c, lw=1.2, label=f"{label}: rudder angle (actual)")
+            if order:
+                ax.step(t, in_unit(columns, u, order, "deg"), where="post", c="k", ls="--", lw=0.8,
+                        label=f"{label}: rudder order")
+            ax.set_ylabel("rudder [deg]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.suptitle(plots.rudder_figure or f"{scenario.name}: rudder of every case", fontsize=10)
+        fig.tight_layout()
+        written.append(_save(fig, out / _figure_file(scenario, plots.rudder_figure, "rudder"), plt))
+    return written
+
+
+def deviation_plot(scenario: Scenario, runs: list, out: Path, units: Optional[list] = None) -> Optional[Path]:
+    """|signal - reference| of every case of ``[compare]``, on the reference's times, a panel
+    per signal on a log axis, with the tube's abs_tol: ``<name>_deviation.png``."""
+    spec = scenario.compare
+    if spec is None:
+        return None
+    plt = _pyplot()
+    units = units or [None] * len(runs)
+    by_label = {label: (columns, u) for (_, label, columns), u in zip(runs, units)}
+    ref, ref_units = by_label[spec.reference]
+    others = [label for _, label, _ in runs if label != spec.reference]
+    fig, axes = plt.subplots(len(spec.signals), 1, sharex=True, figsize=(10, 1.5 + 2.6 * len(spec.signals)),
+                             squeeze=False)
+    tr = np.asarray(ref["time"], dtype=float)
+    for signal, ax in zip(spec.signals, axes[:, 0]):
+        unit = (ref_units or {}).get(signal) or ""
+        yr = np.asarray(ref[signal], dtype=float)
+        floor = spec.abs_tol * 1e-9
+        for i, label in enumerate(others):
+            columns, u = by_label[label]
+            y = np.asarray(columns[signal], dtype=float)
+            if (u or {}).get(signal) != (ref_units or {}).get(signal) and u and ref_units:
+                y = in_unit(columns, u, signal, ref_units[signal])
+            dev = np.abs(np.interp(tr, np.asarray(columns["time"], dtype=float), y) - yr)
+            worst = float(np.max(dev)) if dev.size else math.nan
+            ax.semilogy(tr, np.maximum(dev, floor), ls=STYLES[i % len(STYLES)], lw=1.1,
+                        label=f"{label} (largest {worst:.2g} {unit})" if worst > 0 else f"{label} (identical)")
+        ax.axhline(spec.abs_tol, c="tab:red", ls="--", lw=1.0, label=f"tolerance {spec.abs_tol:g} {unit}")
+        ax.set_ylabel(f"|{plain(signal)} - reference|" + (f" [{unit}]" if unit else ""))
+        ax.set_ylim(bottom=floor)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"{scenario.name}: deviation of each case from '{spec.reference}' "
+                 f"(values below {floor:.0e} drawn at {floor:.0e})", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, Path(out) / f"{scenario.name}_deviation.png", plt)
+
+
+def against_plot(scenario: Scenario, variants: list, rows: list, out: Path) -> Optional[Path]:
+    """The study's metrics against ``[plots.against].parameter`` (the value each variant
+    sets), a panel per metric: ``<name>_vs_<label>.png``."""
+    against = scenario.plots.against
+    if against is None:
+        return None
+    from ..core.metric_kinds import HEADLINE
+    xs, picked = [], []
+    for variant, row in zip(variants, rows):
+        value = variant.parameters.get(against.parameter)
+        value = getattr(value, "value", value)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            xs.append(float(value))
+            picked.append(row)
+    keys = against.metrics or [k for keys in HEADLINE.values() for k in keys]
+    keys = [k for k in keys if any(isinstance(r.get(k), (int, float)) and not isinstance(r.get(k), bool)
+                                   and math.isfinite(r.get(k)) for r in picked)]
+    if not xs or not keys:
+        return None
+    plt = _pyplot()
+    label = against.label or plain(against.parameter)
+    fig, axes = plt.subplots(len(keys), 1, sharex=True, figsize=(8, 1.2 + 2.2 * len(keys)), squeeze=False)
+    order = np.argsort(xs)
+    for key, ax in zip(keys, axes[:, 0]):
+        ys = [picked[i].get(key) for i in order]
+        ys = [float(y) if isinstance(y, (int, float)) else math.nan for y in ys]
+        ax.plot([xs[i] for i in order], ys, "o-", lw=1.3)
+        ax.set_ylabel(metric_label(key), fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel(label)
+    fig.suptitle(f"{scenario.description or scenario.name}: metrics against {label}", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, Path(out) / f"{scenario.name}_vs_{slug(label)}.png", plt)

@@ -203,6 +203,24 @@ class Compare(Strict):
     time_tol: float = Field(0.0, ge=0.0)
 
 
+class PlotsAgainst(Strict):
+    """A study's metrics against a parameter its variants set (e.g. the sea state)."""
+    parameter: str  # "component.variable", set by every variant's parameters
+    label: str = ""  # the axis label (default: the variable's name in words)
+    metrics: list[str] = []  # result keys (default: the headline metrics that were computed)
+
+
+class Plots(Strict):
+    """``[plots]``: what the PNGs show (cosim.analysis.plots, docs/figures.md)."""
+    rudder_angle: Optional[str] = None  # logged column: the actual rudder angle
+    rudder_order: Optional[str] = None  # logged column: the rudder order (default: course_keeping.rudder)
+    band_deg: float = Field(2.0, ge=0.0)  # heading band drawn around the set point
+    zoom_deg: float = Field(5.0, ge=0.0)  # the zoom shows the set point +- this (0: no zoom)
+    heading_figure: Optional[str] = None  # title of a study's heading figure ("Fig. 5.2: ...")
+    rudder_figure: Optional[str] = None  # title of a study's rudder figure ("Fig. 5.3: ...")
+    against: Optional[PlotsAgainst] = None
+
+
 class Variant(Strict):
     """One case of a study: the scenario with these changes."""
     label: str
@@ -243,6 +261,7 @@ class Scenario(Strict):
     variants: list[Variant] = []
     references: dict[str, dict[str, float]] = {}  # variant label -> metric -> published value
     compare: Optional[Compare] = None
+    plots: Plots = Plots()
     source: Optional[Path] = Field(None, exclude=True)
 
     @field_validator("name")

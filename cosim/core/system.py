@@ -295,6 +295,11 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             if isinstance(value, str) and value not in logged_columns:
                 problems.append(f"metrics.{kind}.{key}: {value!r} is not a logged column "
                                 f"(logging.variables: {', '.join(sorted(logged_columns))})")
+    for key in ("rudder_angle", "rudder_order"):
+        value = getattr(scenario.plots, key)
+        if value is not None and value not in logged_columns:
+            problems.append(f"plots.{key}: {value!r} is not a logged column "
+                            f"(logging.variables: {', '.join(sorted(logged_columns))})")
     if problems:
         raise ScenarioError(problems, source)
     return System(scenario=scenario, interfaces=interfaces, links=links, parameters=parameters,

@@ -8,6 +8,7 @@ from itertools import product
 from pathlib import Path
 from typing import Optional
 
+from ..analysis.plots import metric_label, plain
 from ..core.scenario import slug
 
 MAX_PANELS = 12
@@ -40,6 +41,16 @@ def default_specs(sweep, rows: list) -> list:
     else:
         x, lines = sweep.axes[0].name, None
     return [(m, x, lines) for m in metrics]
+
+
+def axis_label(axis) -> str:
+    """A sweep axis in words with its unit: 'disturbances.sea_state' -> 'sea state'."""
+    return plain(axis.name) + (f" [{axis.unit}]" if axis.unit else "")
+
+
+def _value(axis, value) -> str:
+    """'sea state = 3', 'steering step = 6 s': a line's or a panel's axis value in words."""
+    return f"{plain(axis.name)} = {value}" + (f" {axis.unit}" if axis.unit else "")
 
 
 def plot_all(sweep, rows: list, out: Path) -> list:
@@ -99,8 +110,8 @@ def plot_metric(sweep, rows: list, metric: str, x: str, lines: Optional[str], ou
             if not xs:
                 continue
             mean = [sum(by_x[p]) / len(by_x[p]) for p in xs]
-            label = ", ".join(([f"{lines} = {key[0]}"] if lines else []) +
-                              [f"{f} = {v}" for f, v in zip(folded, key[1:])]) or metric
+            label = ", ".join(([_value(axes[lines], key[0])] if lines else []) +
+                              [_value(axes[f], v) for f, v in zip(folded, key[1:])]) or metric_label(metric)
             line, = ax.plot(xs, mean, marker="o", lw=1.4, label=label)
             if seeds and any(len(by_x[p]) > 1 for p in xs):
                 ax.fill_between(xs, [min(by_x[p]) for p in xs], [max(by_x[p]) for p in xs],
@@ -109,18 +120,18 @@ def plot_metric(sweep, rows: list, metric: str, x: str, lines: Optional[str], ou
                     ax.plot([p] * len(by_x[p]), by_x[p], ".", ms=3, color=line.get_color(), alpha=0.5)
         if not numeric_x:
             ax.set_xticks(list(positions.values()), [str(v) for v in positions])
-        ax.set_xlabel(x + (f" [{xa.unit}]" if xa.unit else ""))
+        ax.set_xlabel(axis_label(xa))
         if k % ncols == 0:
-            ax.set_ylabel(metric)
+            ax.set_ylabel(metric_label(metric))
         ax.grid(True, alpha=0.3)
         if fixed:
-            ax.set_title(", ".join(f"{o} = {v}" for o, v in fixed.items()), fontsize=8)
+            ax.set_title(", ".join(_value(axes[o], v) for o, v in fixed.items()), fontsize=8)
         if k == 0:
             ax.legend(fontsize=7, loc="best")
     for k in range(len(panels), nrows * ncols):
         grid[k // ncols][k % ncols].set_visible(False)
-    note = f"\nmean over {', '.join(seeds)} (band: min-max, dots: each)" if seeds else ""
-    fig.suptitle(f"{sweep.name}: {metric} against {x}{note}", fontsize=9)
+    note = (f"\nmean over {', '.join(plain(s) for s in seeds)} (band: min-max, dots: each)" if seeds else "")
+    fig.suptitle(f"{sweep.name}: {metric_label(metric)} against {plain(x)}{note}", fontsize=9)
     fig.tight_layout()
     path = Path(out) / f"{sweep.name}_{slug(metric)}_vs_{slug(x)}.png"
     fig.savefig(path, dpi=100)
