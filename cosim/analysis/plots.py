@@ -17,6 +17,7 @@ the unit drawn (``in_unit``), so a heading logged in deg is not converted twice.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Optional
 
@@ -29,7 +30,7 @@ STYLES = ("-", "--", "-.", ":")
 
 # result keys -> plain words and unit (what a report's axis says); other keys: see metric_label
 METRIC_LABELS = {
-    "J_deg2": "rudder energy J = sum of squared orders [deg²]",
+    "J_deg2": "rudder energy J = Σδ² [deg²]",
     "steering_operations": "steering operations",
     "rudder_changes": "rudder order changes",
     "integral_delta_sq_rad2s": "integral of rudder angle² [rad²·s]",
@@ -204,9 +205,12 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
                 ar.step(t, in_unit(columns, units, order, "deg"), where="post", c="tab:orange", ls="--", lw=1.0,
                         label="rudder order")
             ar.set_ylabel("rudder [deg]")
-        for ax in axes.values():
+        for name, ax in axes.items():
             ax.grid(True, alpha=0.3)
-            ax.legend(loc="best", fontsize=8)
+            if name == "heading" and ax.child_axes:  # the zoom is bottom right: keep the legend clear of it
+                ax.legend(loc="lower left", bbox_to_anchor=(0.08, 0.02), fontsize=8)
+            else:
+                ax.legend(loc="best", fontsize=8)
         axes[panels[-1]].set_xlabel("time [s]")
         fig.suptitle(f"{title}: {kind.replace('_', ' ')}", fontsize=10)
         fig.tight_layout()
@@ -258,18 +262,18 @@ def _turning_annotations(ax, t, north, east, heading, spec) -> None:
         (ea, na), (eb, nb) = point(0, 0), point(adv, 0)
         ax.annotate("", xy=(eb, nb), xytext=(ea, na), arrowprops=dict(arrowstyle="<->", color="tab:orange"))
         ax.text((ea + eb) / 2, (na + nb) / 2, f"advance {adv:.0f} m", bbox=box, color="tab:orange", fontsize=8,
-                ha="right" if side > 0 else "left", va="center", label="advance")
+                ha="right" if side > 0 else "left", va="center", gid="advance")
         (ea, na), (eb, nb) = point(adv, 0), point(adv, tra)
         ax.annotate("", xy=(eb, nb), xytext=(ea, na), arrowprops=dict(arrowstyle="<->", color="tab:purple"))
         ax.text((ea + eb) / 2, (na + nb) / 2, f"transfer {tra:.0f} m", bbox=box, color="tab:purple", fontsize=8,
-                ha="center", va="bottom", label="transfer")
+                ha="center", va="bottom", gid="transfer")
         ax.plot(eb, nb, "o", c="tab:purple", ms=5, label="heading changed 90 deg")
     if math.isfinite(tac):
         x180 = float(np.interp(t0 + r.get("time_to_180deg_s", math.nan), t, (north - n0) * c + (east - e0) * s))
         (ea, na), (eb, nb) = point(x180, 0), point(x180, tac)
         ax.annotate("", xy=(eb, nb), xytext=(ea, na), arrowprops=dict(arrowstyle="<->", color="tab:brown"))
         ax.text((ea + eb) / 2, (na + nb) / 2, f"tactical diameter {tac:.0f} m", bbox=box, color="tab:brown", fontsize=8,
-                ha="center", va="top", label="tactical diameter")
+                ha="center", va="top", gid="tactical diameter")
         ax.plot(eb, nb, "o", c="tab:brown", ms=5, label="heading changed 180 deg")
         ax.plot(*zip(point(0, 0), point(x180, 0)), ls=":", c="grey", lw=0.8)
 
@@ -408,7 +412,7 @@ def against_plot(scenario: Scenario, variants: list, rows: list, out: Path) -> O
         return None
     plt = _pyplot()
     label = against.label or plain(against.parameter)
-    fig, axes = plt.subplots(len(keys), 1, sharex=True, figsize=(8, 1.2 + 2.2 * len(keys)), squeeze=False)
+    fig, axes = plt.subplots(len(keys), 1, sharex=True, figsize=(9, 1.2 + 2.2 * len(keys)), squeeze=False)
     order = np.argsort(xs)
     for key, ax in zip(keys, axes[:, 0]):
         ys = [picked[i].get(key) for i in order]
@@ -417,6 +421,7 @@ def against_plot(scenario: Scenario, variants: list, rows: list, out: Path) -> O
         ax.set_ylabel(metric_label(key), fontsize=8)
         ax.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel(label)
-    fig.suptitle(f"{scenario.description or scenario.name}: metrics against {label}", fontsize=10)
+    fig.suptitle(f"{scenario.name}: metrics against {label}\n{scenario.description}", fontsize=10)
     fig.tight_layout()
-    return _save(fig, Path(out) / f"{scenario.name}_vs_{slug(label)}.png", plt)
+    name = re.sub("_+", "_", slug(label)).strip("_")
+    return _save(fig, Path(out) / f"{scenario.name}_vs_{name}.png", plt)
