@@ -11,11 +11,14 @@ from .analysis.plots import against_plot, column_units, deviation_plot, overlay_
 from .analysis.tables import markdown_table
 from .core.recorder import read_csv
 from .core.scenario import Scenario
+from .core.metric_kinds import HEADLINE
 from .core.simulation import Simulation
+from .errors import ScenarioError
 
 
 def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> list[str]:
     """Run every variant of the scenario; write a table (CSV and Markdown) and plots."""
+    _check_figures(scenario)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows, runs, lines, cases, units = [], [], [], [], []
@@ -76,3 +79,23 @@ def _study_figures(scenario: Scenario, cases: list, units: list, rows: list, out
     for (case, label, columns), case_units in zip(cases, units):
         written += run_plots(case, columns, out / case.name, case_units, title=f"{scenario.name}: {label}")
     return written
+
+
+def _check_figures(scenario: Scenario) -> None:
+    """``[plots.against]`` names a parameter every variant sets and headline metrics of the
+    scenario's metric kinds: checked before anything runs."""
+    against = scenario.plots.against
+    if against is None:
+        return
+    problems = []
+    unset = [v.label for v in scenario.variants if against.parameter not in v.parameters]
+    if unset:
+        problems.append(f"plots.against.parameter: {against.parameter!r} is not set by the variant(s) "
+                        f"{', '.join(repr(u) for u in unset)} (set it in each variant's parameters)")
+    known = [k for kind in scenario.metrics for k in HEADLINE.get(kind, [])] + ["wall_time_s"]
+    for key in against.metrics:
+        if key not in known:
+            problems.append(f"plots.against.metrics: {key!r} is not a metric of this study "
+                            f"(known: {', '.join(known)})")
+    if problems:
+        raise ScenarioError(problems, scenario.source)

@@ -42,6 +42,9 @@ Layout of a scenario file::
 
     [metrics]                   # optional: what to evaluate after the run
     course_keeping = { heading = "ship.heading", rudder = "autopilot.rudder_order", setpoint_deg = 50 }
+
+    [plots]                     # optional: what the PNGs show (docs/figures.md)
+    rudder_angle = "ship.rudder_angle"   # the actual rudder, drawn with the order
 """
 from __future__ import annotations
 

@@ -291,3 +291,16 @@ def test_a_sweep_plot_labels_its_axes_and_lines_in_words(tmp_path, monkeypatch):
     assert ax.get_xlabel() == "sea state" and ax.get_ylabel() == "rudder energy J = Σδ² [deg²]"
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["steering step = 6.0 s", "steering step = 8.0 s"]
     assert "J_deg2" not in figures[0]._suptitle.get_text() and "disturbances." not in figures[0]._suptitle.get_text()
+
+
+def test_a_metric_against_plot_of_a_parameter_no_variant_sets_is_refused_before_the_run(tmp_path):
+    data = ship_alone_dict(name="ss")
+    data["metrics"] = {"pullout": {"heading": "ship.heading", "yaw_rate": "ship.yaw_rate", "release_time": 5.0}}
+    data["variants"] = [{"label": "a", "parameters": {"ship.K": 0.08}}, {"label": "b"}]
+    data["plots"] = {"against": {"parameter": "ship.K", "metrics": ["residual_yaw_rate_deg_s", "J_deg2"]}}
+    with pytest.raises(ScenarioError) as info:
+        study.run_study(from_dict(data), fmus=None, out=tmp_path / "out")
+    text = str(info.value)
+    assert "plots.against.parameter: 'ship.K' is not set by the variant(s) 'b'" in text
+    assert "plots.against.metrics: 'J_deg2' is not a metric of this study" in text
+    assert not (tmp_path / "out").exists()
