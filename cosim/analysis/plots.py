@@ -184,8 +184,8 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
             _zoom(ax, scenario.plots, setpoint, [(t, heading, dict(c="tab:blue", lw=1.0))])
         if kind == "zigzag":
             a = float(spec["angle_deg"])
-            for level in (a, -a):
-                ax.axhline(level, ls=":", c="k", lw=0.8)
+            for level, label in ((a, f"±{a:g} deg (zig-zag angle)"), (-a, None)):
+                ax.axhline(level, ls=":", c="k", lw=0.8, label=label)
         ax.set_ylabel("heading [deg]")
         if "yaw_rate" in spec:
             ay = axes["yaw_rate"]
