@@ -9,9 +9,9 @@ from .analysis import metrics
 from .analysis.evaluate import evaluate_run, headline
 from .analysis.plots import against_plot, column_units, deviation_plot, overlay_plots, run_plots
 from .analysis.tables import markdown_table
+from .core.metric_kinds import HEADLINE
 from .core.recorder import read_csv
 from .core.scenario import Scenario
-from .core.metric_kinds import HEADLINE
 from .core.simulation import Simulation
 from .errors import ScenarioError
 
