@@ -43,14 +43,21 @@ def default_specs(sweep, rows: list) -> list:
     return [(m, x, lines) for m in metrics]
 
 
+def _unit(axis) -> str:
+    """The axis' unit; the steering_step axis is in s (the scenario's [steering] step)."""
+    return axis.unit or ("s" if axis.name == "steering_step" else "")
+
+
 def axis_label(axis) -> str:
     """A sweep axis in words with its unit: 'disturbances.sea_state' -> 'sea state'."""
-    return plain(axis.name) + (f" [{axis.unit}]" if axis.unit else "")
+    return plain(axis.name) + (f" [{_unit(axis)}]" if _unit(axis) else "")
 
 
 def _value(axis, value) -> str:
     """'sea state = 3', 'steering step = 6 s': a line's or a panel's axis value in words."""
-    return f"{plain(axis.name)} = {value}" + (f" {axis.unit}" if axis.unit else "")
+    shown = f"{value:g}" if isinstance(value, float) else str(value)
+    unit = _unit(axis)
+    return f"{plain(axis.name)} = {shown}" + (f" {unit}" if unit else "")
 
 
 def plot_all(sweep, rows: list, out: Path) -> list:

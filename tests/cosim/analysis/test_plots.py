@@ -282,14 +282,14 @@ def test_a_sweep_plot_labels_its_axes_and_lines_in_words(tmp_path, monkeypatch):
     def axis(name, values, unit=None):
         return SimpleNamespace(name=name, values=values, shown=values, unit=unit, is_seed=False, numeric=True)
     sweep = SimpleNamespace(name="sw", axes=[axis("disturbances.sea_state", [0, 3, 6]),
-                                             axis("steering_step", [6.0, 8.0], "s")])
+                                             axis("steering_step", [6.0, 8.0])])
     rows = [{"status": "ok", "disturbances.sea_state": s, "steering_step": h, "J_deg2": s * h}
             for s in (0, 3, 6) for h in (6.0, 8.0)]
     path = sweep_plots.plot_metric(sweep, rows, "J_deg2", "disturbances.sea_state", "steering_step", tmp_path)
     assert path.exists()
     ax = figures[0].axes[0]
     assert ax.get_xlabel() == "sea state" and ax.get_ylabel() == "rudder energy J = Σδ² [deg²]"
-    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["steering step = 6.0 s", "steering step = 8.0 s"]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["steering step = 6 s", "steering step = 8 s"]
     assert "J_deg2" not in figures[0]._suptitle.get_text() and "disturbances." not in figures[0]._suptitle.get_text()
 
 
