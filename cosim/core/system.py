@@ -295,9 +295,9 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             if isinstance(value, str) and value not in logged_columns:
                 problems.append(f"metrics.{kind}.{key}: {value!r} is not a logged column "
                                 f"(logging.variables: {', '.join(sorted(logged_columns))})")
-    for key in ("rudder_angle", "rudder_order"):
+    for key in ("rudder_angle", "rudder_order"):  # drawn in the figures of the metric kinds only
         value = getattr(scenario.plots, key)
-        if value is not None and value not in logged_columns:
+        if scenario.metrics and value is not None and value not in logged_columns:
             problems.append(f"plots.{key}: {value!r} is not a logged column "
                             f"(logging.variables: {', '.join(sorted(logged_columns))})")
     if problems:

@@ -259,6 +259,7 @@ def test_a_study_titles_each_cases_figure_with_its_label(tmp_path, saved):
 
 def test_a_plots_column_that_is_not_logged_is_refused_before_the_run(fmus_dir):
     data = ship_alone_dict()
+    data["metrics"] = {"pullout": {"heading": "ship.heading", "yaw_rate": "ship.yaw_rate", "release_time": 5.0}}
     data["plots"] = {"rudder_angle": "ship.rudder_order"}
     with pytest.raises(ScenarioError, match=r"plots.rudder_angle: 'ship.rudder_order' is not a logged column"):
         system.build(build_scenario(data), fmus_dir)
@@ -304,3 +305,10 @@ def test_a_metric_against_plot_of_a_parameter_no_variant_sets_is_refused_before_
     assert "plots.against.parameter: 'ship.K' is not set by the variant(s) 'b'" in text
     assert "plots.against.metrics: 'J_deg2' is not a metric of this study" in text
     assert not (tmp_path / "out").exists()
+
+
+def test_without_metrics_the_plots_columns_are_not_needed(fmus_dir):
+    """An imported or exported copy of a scenario drops its metrics and logging aliases: no figure, no check."""
+    data = ship_alone_dict()
+    data["plots"] = {"rudder_angle": "rudder"}
+    assert system.build(build_scenario(data), fmus_dir).scenario.plots.rudder_angle == "rudder"
