@@ -20,7 +20,8 @@ ALLOWED = {
     "interop": {"core", "errors"},
     "study": {"core", "analysis", "errors"},
     "sweep": {"core", "analysis", "errors"},
-    "cli": {"core", "analysis", "interop", "study", "sweep", "errors"},
+    "live": {"core", "analysis", "errors"},
+    "cli": {"core", "analysis", "interop", "study", "sweep", "live", "errors"},
 }
 
 

@@ -9,7 +9,8 @@ ldconfig -p 2>/dev/null | grep -q 'libtbb.so.12' || need_apt+=(libtbb12)   # eco
 command -v gcc >/dev/null 2>&1 || need_apt+=(gcc)                         # compiles fmi_shim/status_shim.c
 # tests/chost: "another machine" (Debian's own Python with only its numpy and scipy, and
 # the shared libpython a C host loads), valgrind, the win64 shim (mingw-w64) and wine
-for pkg in python3 libpython3.11 python3-numpy python3-scipy valgrind gcc-mingw-w64-x86-64 wine64; do
+for pkg in python3 libpython3.11 python3-numpy python3-scipy valgrind gcc-mingw-w64-x86-64 wine64 \
+           chromium chromium-driver; do  # the last two: tests/cosim/live drives the live page headless
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need_apt+=("$pkg")
 done
 if [ ${#need_apt[@]} -gt 0 ]; then

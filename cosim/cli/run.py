@@ -32,6 +32,7 @@ def add_parsers(sub, root: Path) -> None:
     run.add_argument("--no-plots", action="store_true", help="do not draw PNGs")
     run.add_argument("--fmu-logging", action="store_true", help="instantiate FMUs with loggingOn")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    _add_live_arguments(run)
     run.set_defaults(func=cmd_run)
     ls = sub.add_parser("list", help="list the scenarios")
     ls.add_argument("--scenarios", type=Path, default=root / "scenarios")
@@ -47,6 +48,31 @@ def add_parsers(sub, root: Path) -> None:
     cmp_.add_argument("--rel-tol", type=float, default=0.0)
     cmp_.add_argument("--time-tol", type=float, default=0.0)
     cmp_.set_defaults(func=cmd_compare)
+
+
+def _add_live_arguments(run) -> None:
+    """--real-time and --live (cosim.core.pacing, cosim.live)."""
+    run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
+                     help="pace simulated time to wall time: 1 = real time (the default FACTOR), 10 = ten "
+                          "times faster; overruns (steps that ended late) go to the metadata")
+    run.add_argument("--live", action="store_true",
+                     help="serve a web page while the run goes (plots, pause/resume/stop, set point); the "
+                          "run waits for Start on the page; paced at --real-time (default 1)")
+    run.add_argument("--port", type=int, default=8765, help="--live: the page's port (0 = a free one)")
+    run.add_argument("--host", default="127.0.0.1", help="--live: the address to serve on (default 127.0.0.1)")
+    run.add_argument("--setpoint", default=None, metavar="COMPONENT.VARIABLE",
+                     help="--live: the heading set point (default: the input connected to nothing that the "
+                          "scenario sets in an angle unit)")
+    run.add_argument("--control", action="append", default=[], metavar="COMPONENT.VARIABLE",
+                     help="--live: another variable the page can set (an unconnected input or a tunable "
+                          "parameter, e.g. disturbances.wind_equivalent_rudder); repeatable")
+
+
+def _run_live(scenario, args, update):
+    from .. import live
+    return live.run(scenario, fmus=args.fmus, out=args.out, real_time=args.real_time or 1.0, host=args.host,
+                    port=args.port, setpoint=args.setpoint, controls=args.control,
+                    announce=lambda text: print(text, flush=True), progress=update, logging_on=args.fmu_logging)
 
 
 def _load(args, cleanup: contextlib.ExitStack):
@@ -92,13 +118,17 @@ def cmd_run(args) -> int:
     from ..analysis import evaluate
     from ..core import simulation
     with contextlib.ExitStack() as cleanup:
-        sim = simulation.Simulation(_load(args, cleanup), fmus=args.fmus, out=args.out,
-                                    logging_on=args.fmu_logging)
+        scenario = _load(args, cleanup)
+        sim = simulation.Simulation(scenario, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging,
+                                    pacing=args.real_time)
         if sim.scenario.variants:
             return _run_study(sim, args)
         update, done = progress_bar(sim.scenario.ticks, args.quiet)
         try:
-            sim.run(progress=update)
+            if args.live:
+                sim = _run_live(scenario, args, update)
+            else:
+                sim.run(progress=update)
         except KeyboardInterrupt:
             done()
             print(f"interrupted at t = {sim.time:g} s; partial results: {sim.result_csv}", file=sys.stderr)

@@ -21,6 +21,7 @@ from typing import Callable, Optional, Union
 
 from ..errors import SimulationError
 from . import algorithms, recorder
+from . import pacing as pacing_mod
 from . import scenario as scenario_mod
 from . import system as system_mod
 from .instance import Instance
@@ -117,9 +118,11 @@ def observed_variables(system) -> dict:
 
 class Simulation:
     def __init__(self, scenario: Union[str, Path, Scenario], fmus=None, out=None, logging_on: bool = False,
-                 work_dir=None):
+                 work_dir=None, pacing=None):
         """``work_dir``: where the FMUs are extracted while the run lasts (a fresh folder
-        under it, removed at the end; default the system's temporary folder)."""
+        under it, removed at the end; default the system's temporary folder).
+        ``pacing``: a real-time factor (``cosim.core.pacing.RealTime``) or a pacer object
+        that ``run`` calls around its steps (see ``cosim.core.pacing``); None = as fast as possible."""
         self.scenario = scenario if isinstance(scenario, Scenario) else scenario_mod.load(scenario)
         # {fmus} in a scenario: the folder given, else fmus/ beside the scenario's folder
         self.fmus = Path(fmus).resolve() if fmus is not None else self.scenario.folder().parent / "fmus"
@@ -139,6 +142,8 @@ class Simulation:
         self._events = dict(self.system.events)
         self._armed = 0  # index of the next conditional event (they fire in sequence)
         self.fired: list = []  # (time, event index) of the conditional events that fired
+        self.pacing = pacing_mod.pacer(pacing)
+        self.interrupted: list = []  # SIGINTs received during run() (a pacer that waits looks at it)
 
     # ------------------------------------------------------------------ time
     def time_of(self, tick: int) -> float:
@@ -204,15 +209,20 @@ class Simulation:
             self._fail(error)
             raise self._as_simulation_error(error) from None
 
-    def run(self, progress: Optional[Callable[[int, int], None]] = None) -> dict:
+    def run(self, progress: Optional[Callable[[int, int], None]] = None, real_time=None) -> dict:
         """Initialize (if needed), run to the stop time, close; return the metadata.
+
+        ``real_time``: pace the run at this factor of wall time (as ``pacing``); a pacer
+        whose ``after_step`` returns False stops the run there (status 'stopped').
 
         Ctrl-C (SIGINT) is deferred to the end of the current step: the FMUs run in
         this interpreter, and a KeyboardInterrupt raised inside one would make it fail
         fatally. The run then stops cleanly with status 'interrupted'."""
         import signal
         import threading
-        interrupted = []
+        interrupted = self.interrupted
+        if real_time is not None:
+            self.pacing = pacing_mod.pacer(real_time)
         previous = None
         if threading.current_thread() is threading.main_thread():
             previous = signal.signal(signal.SIGINT, lambda number, frame: interrupted.append(number))
@@ -220,12 +230,17 @@ class Simulation:
             if not self.instances:
                 self.initialize()
             total = self.scenario.ticks
+            paced = self.pacing
+            if paced is not None:
+                paced.start(self)
             while not self.finished:
                 if interrupted:
                     raise KeyboardInterrupt
                 self.step()
                 if progress is not None:
                     progress(self.tick, total)
+                if paced is not None and not paced.after_step(self):
+                    break  # stopped by the pacer (a live run's Stop): close() says 'stopped'
             if interrupted:
                 raise KeyboardInterrupt
         except BaseException as error:
@@ -346,14 +361,17 @@ class Simulation:
             "tools": recorder.tool_versions(),
             "scenario_definition": sc.model_dump(mode="json", by_alias=True, exclude={"source"}),
         }
+        if self.pacing is not None:
+            self.metadata.update(self.pacing.metadata())
         if math.isnan(self.metadata["wall_time_s"]):
             self.metadata["wall_time_s"] = None
         self.out.mkdir(parents=True, exist_ok=True)
         recorder.write_metadata(self.metadata_json, self.metadata)
 
 
-def run(scenario, fmus=None, out=None, progress=None, logging_on: bool = False) -> Simulation:
-    """Run a scenario file (or Scenario) to the end; return the closed Simulation."""
-    sim = Simulation(scenario, fmus=fmus, out=out, logging_on=logging_on)
+def run(scenario, fmus=None, out=None, progress=None, logging_on: bool = False, real_time=None) -> Simulation:
+    """Run a scenario file (or Scenario) to the end; return the closed Simulation.
+    ``real_time``: pace it at this factor of wall time (see ``cosim.core.pacing``)."""
+    sim = Simulation(scenario, fmus=fmus, out=out, logging_on=logging_on, pacing=real_time)
     sim.run(progress=progress)
     return sim
