@@ -43,6 +43,7 @@ class RealTime:
         self._wall0 = None
         self._sim0 = 0.0
         self._paused_at = None
+        self._last = None  # (wall time the last step was released, its simulated time)
 
     # the hook Simulation.run calls
     def start(self, sim) -> None:
@@ -63,7 +64,9 @@ class RealTime:
 
     def wait_until(self, sim_time: float) -> None:
         self.steps += 1
-        lag = self.clock() - self.due(sim_time)
+        now = self.clock()
+        lag = now - self.due(sim_time)
+        self._last = (now if lag > 0.0 else now - lag, sim_time)
         if lag > 0.0:
             self.overruns += 1
             self.worst_lag_s = max(self.worst_lag_s, lag)
@@ -83,8 +86,16 @@ class RealTime:
             self._paused_at = None
 
     def summary(self) -> dict:
+        """factor; steps paced; overruns (steps that ended after their due time) and the worst
+        lag (s); time paused (s); wall_s: from the start to the release of the last step, less
+        the pauses, beside simulated_s (their ratio is the factor reached)."""
+        wall = sim = None
+        if self._last is not None:
+            wall = self._last[0] - self._wall0  # _wall0 moved on by the pauses
+            sim = self._last[1] - self._sim0
         return {"factor": self.factor, "steps": self.steps, "overruns": self.overruns,
-                "worst_lag_s": self.worst_lag_s, "paused_s": self.paused_s}
+                "worst_lag_s": self.worst_lag_s, "paused_s": self.paused_s,
+                "wall_s": wall, "simulated_s": sim}
 
 
 def pacer(real_time) -> RealTime | None:

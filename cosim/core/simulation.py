@@ -237,10 +237,10 @@ class Simulation:
                 if interrupted:
                     raise KeyboardInterrupt
                 self.step()
-                if progress is not None:
-                    progress(self.tick, total)
                 if paced is not None and not paced.after_step(self):
                     break  # stopped by the pacer (a live run's Stop): close() says 'stopped'
+                if progress is not None:
+                    progress(self.tick, total)
             if interrupted:
                 raise KeyboardInterrupt
         except BaseException as error:
