@@ -68,6 +68,20 @@ def _add_live_arguments(run) -> None:
                           "parameter, e.g. disturbances.wind_equivalent_rudder); repeatable")
 
 
+def _check_live_arguments(args, scenario) -> None:
+    from ..errors import ScenarioError
+    if (args.live or args.real_time is not None) and scenario.variants:
+        raise ScenarioError(f"{scenario.source or scenario.name}: --live and --real-time run one scenario, and this "
+                            f"is a study of {len(scenario.variants)} variants (export one with its [[variants]] "
+                            f"label as a scenario of its own)")
+    if not args.live:
+        given = [flag for flag, value in (("--setpoint", args.setpoint), ("--control", args.control),
+                                          ("--port", args.port != 8765), ("--host", args.host != "127.0.0.1"))
+                 if value]
+        if given:
+            raise ScenarioError(f"{', '.join(given)}: only with --live")
+
+
 def _run_live(scenario, args, update):
     from .. import live
     return live.run(scenario, fmus=args.fmus, out=args.out, real_time=args.real_time or 1.0, host=args.host,
@@ -119,6 +133,7 @@ def cmd_run(args) -> int:
     from ..core import simulation
     with contextlib.ExitStack() as cleanup:
         scenario = _load(args, cleanup)
+        _check_live_arguments(args, scenario)
         sim = simulation.Simulation(scenario, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging,
                                     pacing=args.real_time)
         if sim.scenario.variants:

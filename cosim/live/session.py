@@ -9,8 +9,9 @@ like a scenario event at that tick, and it is recorded in the metadata (``live.c
 What is shown and what can be changed is found from the scenario, not from component names:
 
 * the heading set point: the input connected to nothing that the scenario sets (an event
-  or a parameter) with an angle unit, e.g. ``autopilot.heading_setpoint``; or the variable
-  given (``--setpoint``). It is added to the logged columns, so the CSV has the ordered heading.
+  or a parameter) to the value its ``metrics.course_keeping.setpoint_deg`` names, e.g.
+  ``autopilot.heading_setpoint`` in course_change.toml; or the variable given (``--setpoint``).
+  It is added to the logged columns, so the CSV has the ordered heading.
 * more controls (``--control``), e.g. ``disturbances.wind_equivalent_rudder``: an input
   connected to nothing, or a tunable parameter (a fixed one, such as the Disturbances
   FMU's ``sea_state``, is refused: it cannot change after initialization).
@@ -99,8 +100,13 @@ def control(system, dotted: str, key: str, what: str) -> Control:
 
 
 def find_setpoint(system) -> str:
-    """The scenario's heading set point: the unique input connected to nothing that the
-    scenario sets (events, parameters) in an angle unit."""
+    """The scenario's heading set point: the input connected to nothing that the scenario sets
+    (an event or a parameter) to its ``metrics.course_keeping.setpoint_deg``; exactly one."""
+    where = system.scenario.source or system.scenario.name
+    wanted = (system.scenario.metrics.get("course_keeping") or {}).get("setpoint_deg")
+    if wanted is None:
+        raise ScenarioError(f"{where}: no heading set point is known (the scenario has no "
+                            f"metrics.course_keeping.setpoint_deg): name it with --setpoint COMPONENT.VARIABLE")
     fed = _fed(system)
     settings = list(system.parameters) + [s for _, group in system.events for s in group]
     settings += [s for trigger in system.triggers for s in trigger.settings]
@@ -109,13 +115,15 @@ def find_setpoint(system) -> str:
         v = s.target.variable
         dotted = f"{s.target.component}.{v.name}"
         if (v.causality == "input" and (s.target.component, v.name) not in fed and v.unit in ANGLE_UNITS
+                and isinstance(s.value, (int, float)) and math.isclose(s.value * ANGLE_UNITS[v.unit], wanted,
+                                                                        rel_tol=1e-9, abs_tol=1e-9)
                 and dotted not in found):
             found.append(dotted)
-    where = system.scenario.source or system.scenario.name
     if len(found) != 1:
         which = f"several ({', '.join(found)})" if found else "none"
         raise ScenarioError(f"{where}: the heading set point is the input connected to nothing that the scenario "
-                            f"sets in an angle unit; found {which}: name it with --setpoint COMPONENT.VARIABLE")
+                            f"sets to metrics.course_keeping.setpoint_deg = {wanted:g} deg; found {which}: name it "
+                            f"with --setpoint COMPONENT.VARIABLE")
     return found[0]
 
 
@@ -206,7 +214,7 @@ class LiveSession:
             self._changed.notify_all()
 
     def describe(self) -> dict:
-        return {"scenario": self.sim.scenario.name, "start_time": self.sim.scenario.start_time,
+        return {"scenario": self.sim.scenario.name, "setpoint": self._setpoint.dotted, "start_time": self.sim.scenario.start_time,
                 "stop_time": self.sim.scenario.stop_time, "real_time_factor": self.pacer.factor,
                 "signals": [{"role": r, "label": label, "unit": u} for r, label, _, _, u in self.signals],
                 "controls": [c.describe() for c in self.controls.values()]}
