@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
@@ -18,6 +19,7 @@ from pathlib import Path
 from ..errors import ScenarioError
 
 PAGE = Path(__file__).with_name("page.html")
+MESSAGE_INTERVAL_S = 0.25  # the page's update period: new samples are sent in batches
 
 
 def plotly_js() -> bytes:
@@ -108,10 +110,15 @@ class _Handler(BaseHTTPRequestHandler):
         cursor = 0
         try:
             while True:
-                cursor, message = self.session.snapshot(cursor, timeout=0.25)
+                sent = time.monotonic()
+                cursor, message = self.session.snapshot(cursor, timeout=MESSAGE_INTERVAL_S)
                 self.wfile.write(b"data: " + json.dumps(message).encode() + b"\n\n")
                 self.wfile.flush()
                 if message["state"] not in ("running", "paused", "stopping") and not message["samples"]:
                     return
+                # at most one message per interval: a message per step (100 a second at 10x real
+                # time) kept headless Chromium's main thread busy redrawing the plots on this
+                # 2-core machine, so that the page stopped answering for minutes
+                time.sleep(max(0.0, sent + MESSAGE_INTERVAL_S - time.monotonic()))
         except (BrokenPipeError, ConnectionResetError):  # the page was closed
             return
