@@ -16,18 +16,8 @@ from cosim.core import simulation
 from cosim.core import system as system_mod
 from cosim.errors import ScenarioError
 from cosim.live import session as session_mod
-from tests.support.scenarios import build_scenario, loop_dict
-
-SETPOINT = "autopilot.heading_setpoint"
-
-
-def live_loop(stop_time=30.0, **top):
-    """The course_change loop, logging what the page plots, with its course-keeping metrics."""
-    data = loop_dict(stop_time=stop_time, name="live_loop", **top)
-    data["logging"]["variables"] += ["ship.rudder_angle", "ship.position_north", "ship.position_east"]
-    data["metrics"] = {"course_keeping": {"heading": "ship.heading", "rudder": "autopilot.rudder_order",
-                                          "setpoint_deg": 50.0}}
-    return data
+from tests.support.live import SETPOINT, live_loop
+from tests.support.scenarios import build_scenario
 
 
 def test_the_heading_set_point_is_found_from_the_scenario_and_added_to_the_logged_columns(fmus_dir):
