@@ -72,8 +72,8 @@ def _check_live_arguments(args, scenario) -> None:
     from ..errors import ScenarioError
     if (args.live or args.real_time is not None) and scenario.variants:
         raise ScenarioError(f"{scenario.source or scenario.name}: --live and --real-time run one scenario, and this "
-                            f"is a study of {len(scenario.variants)} variants (export one with its [[variants]] "
-                            f"label as a scenario of its own)")
+                            f"is a study of {len(scenario.variants)} variants: give them a scenario file without "
+                            f"[[variants]] (one variant's settings in a scenario of its own)")
     if not args.live:
         given = [flag for flag, value in (("--setpoint", args.setpoint), ("--control", args.control),
                                           ("--port", args.port != 8765), ("--host", args.host != "127.0.0.1"))
@@ -82,11 +82,15 @@ def _check_live_arguments(args, scenario) -> None:
             raise ScenarioError(f"{', '.join(given)}: only with --live")
 
 
-def _run_live(scenario, args, update):
+def _live_simulation(scenario, args):
     from .. import live
-    return live.run(scenario, fmus=args.fmus, out=args.out, real_time=args.real_time or 1.0, host=args.host,
-                    port=args.port, setpoint=args.setpoint, controls=args.control,
-                    announce=lambda text: print(text, flush=True), progress=update, logging_on=args.fmu_logging)
+    return live.simulation_for(scenario, fmus=args.fmus, out=args.out, real_time=args.real_time or 1.0,
+                               setpoint=args.setpoint, controls=args.control, logging_on=args.fmu_logging)
+
+
+def _serve_live(sim, args, update) -> None:
+    from .. import live
+    live.serve(sim, host=args.host, port=args.port, announce=lambda text: print(text, flush=True), progress=update)
 
 
 def _load(args, cleanup: contextlib.ExitStack):
@@ -134,14 +138,14 @@ def cmd_run(args) -> int:
     with contextlib.ExitStack() as cleanup:
         scenario = _load(args, cleanup)
         _check_live_arguments(args, scenario)
-        sim = simulation.Simulation(scenario, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging,
-                                    pacing=args.real_time)
+        sim = _live_simulation(scenario, args) if args.live else simulation.Simulation(
+            scenario, fmus=args.fmus, out=args.out, logging_on=args.fmu_logging, pacing=args.real_time)
         if sim.scenario.variants:
             return _run_study(sim, args)
         update, done = progress_bar(sim.scenario.ticks, args.quiet)
         try:
             if args.live:
-                sim = _run_live(scenario, args, update)
+                _serve_live(sim, args, update)
             else:
                 sim.run(progress=update)
         except KeyboardInterrupt:
