@@ -105,23 +105,24 @@ def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_re
 
         driver.find_element("id", "resume").click()
         until(driver, "window.live.time >= 10", what="t >= 10 s")
-        plotted = driver.execute_script("return document.getElementById('heading').data[0].x.length")
-        until(driver, f"document.getElementById('heading').data[0].x.length > {plotted} + 50 "
-                      f"&& window.live.state === 'running'", what="the plots growing during the run")
-        track = driver.execute_script("return document.getElementById('track').data[0].x.length")
-        assert track > plotted
-
         driver.find_element("id", "pause").click()
         until(driver, "window.live.state === 'paused'", what="paused")
+        paused_at = driver.execute_script("return window.live.time")
+        assert 10.0 <= paused_at < 150.0  # mid-run: what is plotted was plotted during the run
+        plotted = driver.execute_script("return document.getElementById('heading').data[0].x.length")
+        assert plotted >= 100 and plotted == driver.execute_script("return window.live.points")
+        assert driver.execute_script("return document.getElementById('track').data[0].x.length") == plotted
+
         box = driver.find_element("id", "value-setpoint")
         box.clear()
         box.send_keys("80")
         driver.find_element("id", "set-setpoint").click()
         until(driver, "window.live.changes === 1", what="the change recorded")
         assert driver.execute_script("return window.live.error") is None
-        paused_at = driver.execute_script("return window.live.time")
 
         driver.find_element("id", "resume").click()
+        until(driver, f"document.getElementById('heading').data[0].x.length > {plotted} + 50",
+              what="the plots growing again after Resume")
         until(driver, f"window.live.time >= {paused_at} + 30", what="30 s more after the change")
         png = driver.get_screenshot_as_png()
         (tmp_path / "live.png").write_bytes(png)
