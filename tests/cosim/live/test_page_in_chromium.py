@@ -1,7 +1,8 @@
 """The live page in headless Chromium (Debian's chromium and chromium-driver, driven by selenium):
 ``nfad run --live`` in a subprocess, the page loads, its plots grow while the run goes, a set
-point typed on the page changes the ordered heading in the result CSV, and a screenshot of it
-is a real picture of the page. Every wait is on a condition with a generous timeout."""
+point typed on the page changes the ordered heading in the result CSV, Stop ends the run with
+what it computed, and a screenshot of it is a real picture of the page. Every wait is on a
+condition with a generous timeout."""
 from __future__ import annotations
 
 import io
@@ -93,9 +94,11 @@ def picture_checks(png: bytes, driver):
 
 
 def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_result_csv(fmus_dir, tmp_path):
-    scenario = write_toml(tmp_path / "live_loop.toml", live_loop(stop_time=150.0))
+    # 600 s at twice real time: the run would last 5 min, so that a page slowed down by a loaded
+    # machine still pauses it mid-run; the test ends it with Stop once it has what it checks
+    scenario = write_toml(tmp_path / "live_loop.toml", live_loop(stop_time=600.0))
     out = tmp_path / "out"
-    run = LiveRun(scenario, fmus_dir, out, "--real-time", "10")
+    run = LiveRun(scenario, fmus_dir, out, "--real-time", "2")
     driver = None
     try:
         driver = chromium()
@@ -108,7 +111,7 @@ def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_re
         driver.find_element("id", "pause").click()
         until(driver, "window.live.state === 'paused'", what="paused")
         paused_at = driver.execute_script("return window.live.time")
-        assert 10.0 <= paused_at < 150.0  # mid-run: what is plotted was plotted during the run
+        assert 10.0 <= paused_at < 600.0  # mid-run: what is plotted was plotted during the run
         plotted = driver.execute_script("return document.getElementById('heading').data[0].x.length")
         assert plotted >= 100 and plotted == driver.execute_script("return window.live.points")
         assert driver.execute_script("return document.getElementById('track').data[0].x.length") == plotted
@@ -129,6 +132,7 @@ def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_re
         if os.environ.get("NFAD_LIVE_SCREENSHOT"):  # how docs/images/live.png is made
             Path(os.environ["NFAD_LIVE_SCREENSHOT"]).write_bytes(png)
         picture_checks(png, driver)
+        driver.find_element("id", "stop").click()
         code, err = run.wait()
     finally:
         if driver is not None:
@@ -137,7 +141,8 @@ def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_re
     assert code == 0, err
 
     meta = json.loads((out / "live_loop.metadata.json").read_text())
-    assert meta["status"] == "completed"
+    assert meta["status"] == "stopped" and meta["live"]["stopped_from_page"]
+    assert meta["time_reached"] >= paused_at + 30
     [change] = meta["live"]["changes"]
     assert change["variable"] == SETPOINT and change["page_value"] == 80.0
     assert change["time"] == pytest.approx(paused_at, abs=0.11)
