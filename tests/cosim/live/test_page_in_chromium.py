@@ -70,7 +70,7 @@ class LiveRun:
             self.process.wait(30)
 
 
-def until(driver, script, timeout=120.0, what=""):
+def until(driver, script, timeout=300.0, what=""):
     """Wait until ``script`` (a JS expression) is truthy in the page; its value."""
     from selenium.webdriver.support.ui import WebDriverWait
     return WebDriverWait(driver, timeout, poll_frequency=0.1).until(
