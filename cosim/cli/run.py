@@ -44,6 +44,7 @@ def add_parsers(sub, root: Path) -> None:
     run.add_argument("--no-plots", action="store_true", help="do not draw PNGs")
     run.add_argument("--fmu-logging", action="store_true", help="instantiate FMUs with loggingOn")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    _add_live_arguments(run)
     run.set_defaults(func=cmd_run)
     ls = sub.add_parser("list", help="list the scenarios and where they were found")
     ls.add_argument("--scenarios", type=Path, default=None, help=SCENARIOS_HELP)
@@ -67,6 +68,49 @@ def add_parsers(sub, root: Path) -> None:
     cmp_.add_argument("--rel-tol", type=float, default=0.0, help="tolerance relative to |reference|")
     cmp_.add_argument("--time-tol", type=float, default=0.0, help="allowed shift in time (s)")
     cmp_.set_defaults(func=cmd_compare)
+
+
+def _add_live_arguments(run) -> None:
+    """--real-time and --live (cosim.core.pacing, cosim.live)."""
+    run.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None, metavar="FACTOR",
+                     help="pace simulated time to wall time: 1 = real time (the default FACTOR), 10 = ten "
+                          "times faster; overruns (steps that ended late) go to the metadata")
+    run.add_argument("--live", action="store_true",
+                     help="serve a web page while the run goes (plots, pause/resume/stop, set point); the "
+                          "run waits for Start on the page; paced at --real-time (default 1)")
+    run.add_argument("--port", type=int, default=8765, help="--live: the page's port (0 = a free one)")
+    run.add_argument("--host", default="127.0.0.1", help="--live: the address to serve on (default 127.0.0.1)")
+    run.add_argument("--setpoint", default=None, metavar="COMPONENT.VARIABLE",
+                     help="--live: the heading set point (default: the input connected to nothing that the "
+                          "scenario sets in an angle unit)")
+    run.add_argument("--control", action="append", default=[], metavar="COMPONENT.VARIABLE",
+                     help="--live: another variable the page can set (an unconnected input or a tunable "
+                          "parameter, e.g. disturbances.wind_equivalent_rudder); repeatable")
+
+
+def _check_live_arguments(args, scenario) -> None:
+    from ..errors import ScenarioError
+    if (args.live or args.real_time is not None) and scenario.variants:
+        raise ScenarioError(f"{scenario.source or scenario.name}: --live and --real-time run one scenario, and this "
+                            f"is a study of {len(scenario.variants)} variants: give them a scenario file without "
+                            f"[[variants]] (one variant's settings in a scenario of its own)")
+    if not args.live:
+        given = [flag for flag, value in (("--setpoint", args.setpoint), ("--control", args.control),
+                                          ("--port", args.port != 8765), ("--host", args.host != "127.0.0.1"))
+                 if value]
+        if given:
+            raise ScenarioError(f"{', '.join(given)}: only with --live")
+
+
+def _live_simulation(scenario, args, fmus, out):
+    from .. import live
+    return live.simulation_for(scenario, fmus=fmus, out=out, real_time=args.real_time or 1.0,
+                               setpoint=args.setpoint, controls=args.control, logging_on=args.fmu_logging)
+
+
+def _serve_live(sim, args, update) -> None:
+    from .. import live
+    live.serve(sim, host=args.host, port=args.port, announce=lambda text: print(text, flush=True), progress=update)
 
 
 def _load(args, cleanup: contextlib.ExitStack):
@@ -143,16 +187,21 @@ def cmd_run(args) -> int:
     with contextlib.ExitStack() as cleanup:
         args.kind = "toml"
         scenario = _load(args, cleanup)
+        _check_live_arguments(args, scenario)
         out = args.out
         if out is None:  # each kind of run its own folder: an exported course_change is not the TOML run
             out = Path("results") / (scenario.name if args.kind == "toml" else f"{scenario.name}.{args.kind}")
-        sim = simulation.Simulation(scenario, fmus=fmus_folder(args.fmus, scenario.folder()), out=out,
-                                    logging_on=args.fmu_logging)
+        fmus = fmus_folder(args.fmus, scenario.folder())
+        sim = _live_simulation(scenario, args, fmus, out) if args.live else simulation.Simulation(
+            scenario, fmus=fmus, out=out, logging_on=args.fmu_logging, pacing=args.real_time)
         if sim.scenario.variants:
             return _run_study(sim, args)
         update, done = progress_bar(sim.scenario.ticks, args.quiet)
         try:
-            sim.run(progress=update)
+            if args.live:
+                _serve_live(sim, args, update)
+            else:
+                sim.run(progress=update)
         except KeyboardInterrupt:
             done()
             print(f"interrupted at t = {sim.time:g} s; partial results: {sim.result_csv}", file=sys.stderr)
