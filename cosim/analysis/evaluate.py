@@ -6,7 +6,10 @@ Metric kinds and their keys are in :mod:`cosim.core.metric_kinds`; ``EVALUATORS`
 entry per kind (a test checks that the two agree). Variable names are 'component.variable':
 
 * ``course_keeping``: heading, rudder (the held order), setpoint_deg; the steering
-  instants come from the scenario's steering step.
+  instants are the rows where the ``updates`` column (the autopilot's update counter)
+  changed, else they come from the scenario's steering step (our autopilot's semantics:
+  t0 + k * step), else from the changes of the rudder order.
+  Every signal is converted from its column's unit (``Columns.in_unit``).
 * ``turning_circle``: heading, north, east, length (m), execute_time (s).
 * ``zigzag``: heading, rudder, angle_deg.
 * ``pullout``: heading, yaw_rate, release_time (s).
@@ -17,7 +20,11 @@ import json
 import math
 from pathlib import Path
 
-from ..core.metric_kinds import HEADLINE
+import numpy as np
+
+from ..core.columns import Columns
+from ..core.metric_kinds import HEADLINE, METRIC_UNITS
+from ..errors import UnitError
 from ..core.recorder import read_csv
 from . import metrics
 from .plots import run_plots
@@ -25,8 +32,10 @@ from .plots import run_plots
 
 def _course_keeping(scenario, t, col, spec):
     steering = scenario.steering.step if scenario.steering and scenario.steering.step > 0 else None
+    updates = col("updates") if "updates" in spec else None
     return metrics.course_keeping(t, col("heading"), col("rudder"), math.radians(spec.get("setpoint_deg", 0.0)),
-                                  steering_step=steering, change_time=spec.get("change_time"))
+                                  steering_step=None if updates is not None else steering,
+                                  change_time=spec.get("change_time"), updates=updates)
 
 
 def _turning_circle(scenario, t, col, spec):
@@ -48,14 +57,26 @@ EVALUATORS = {"course_keeping": _course_keeping, "turning_circle": _turning_circ
 
 
 def evaluate(scenario, columns: dict) -> dict:
-    """Compute every metric the scenario declares from the logged columns (strict JSON values)."""
+    """Compute every metric the scenario declares from the logged columns (strict JSON values).
+
+    Each signal is converted from its column's unit to the unit the metric computes in
+    (``METRIC_UNITS``: rad, rad/s, m); ``columns`` is a :class:`Columns` (what
+    ``read_csv`` gives); a column of unknown unit (a CSV without its metadata, a plain
+    dict) is taken to be in the metric's unit already."""
     results = {}
+    table = columns if isinstance(columns, Columns) else Columns(columns)
     for kind, spec in scenario.metrics.items():
         def col(key, kind=kind, spec=spec):
             name = spec[key]
-            if name not in columns:
+            if name not in table:
                 raise KeyError(f"metrics.{kind}.{key}: {name!r} is not logged (add it to logging.variables)")
-            return columns[name]
+            wanted = METRIC_UNITS.get(key)
+            if wanted is None:
+                return np.asarray(table[name], dtype=float)
+            try:
+                return table.in_unit(name, wanted, assume=wanted)
+            except UnitError as error:
+                raise UnitError(f"metrics.{kind}.{key}: {error}") from None
         if kind not in EVALUATORS:
             raise KeyError(f"metrics.{kind}: unknown metric kind (known: {', '.join(EVALUATORS)})")
         results[kind] = EVALUATORS[kind](scenario, columns["time"], col, spec)

@@ -172,10 +172,37 @@ def steering_instants(t, rudder, steering_step=None, change_tol=0.0):
     return np.concatenate([t[:1], t[1:][changed]])
 
 
+def update_rows(updates, n=None) -> np.ndarray:
+    """The rows at which an autopilot's update counter changed: the rows where it differs
+    from the previous row, and row 0 if it is not 0 there (the counter is 0 before the
+    run, so a first update at t0, counted at once, is row 0).
+
+    Under FMI 2.0 an order computed in doStep(t_k, h) is visible from t_k + h on, so the
+    row where the counter changed is the first one holding that update's order, whatever
+    the autopilot's step. A counter of whole numbers that advances by more than 1 between
+    two rows means updates were not logged (decimation, or a logging step coarser than the
+    autopilot's): ValueError naming the time, since J would miss their orders."""
+    c = np.asarray(updates, dtype=float).ravel()
+    if n is not None and c.size != n:
+        raise ValueError(f"updates: expected {n} samples, got {c.size}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError("updates: the counter has non-finite values")
+    previous = np.concatenate([[0.0], c[:-1]])
+    jumps = c - previous
+    if np.all(c == np.round(c)):
+        skipped = np.nonzero(np.abs(jumps) > 1.0)[0]
+        if skipped.size:
+            i = int(skipped[0])
+            raise ValueError(f"updates: the counter went from {previous[i]:g} to {c[i]:g} in one logged row "
+                             f"(row {i}): updates between logged rows are missing; log every row "
+                             f"(logging.decimation = 1) with a base step no longer than the autopilot's")
+    return np.nonzero(jumps != 0.0)[0]
+
+
 def course_keeping(t, heading, rudder, setpoint, steering_times=None,
                    settle_band=math.radians(2.0), after=None, *, steering_step=None,
                    change_time=None, rise="0-100", integration="hold",
-                   initial_rudder=0.0, change_tol=0.0, steady_fraction=0.2):
+                   initial_rudder=0.0, change_tol=0.0, steady_fraction=0.2, updates=None):
     """Course-keeping metrics of a heading step (the paper's chapter 5: 50 deg change).
 
     Parameters: ``t`` [s]; ``heading``, ``rudder``, ``setpoint`` [rad] (``setpoint`` a
@@ -193,6 +220,9 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
       paper's J (it scales with the logging step), so without ``steering_times`` /
       ``steering_step`` the instants are derived from the changes of the rudder signal,
       see :func:`steering_instants` (then ``rudder`` must be the held order).
+      ``updates`` (an autopilot's update counter, one value per sample) takes precedence:
+      the instants are then the rows where it changed (:func:`update_rows`), which is
+      right for any autopilot whatever its step and when its orders become visible.
     * ``steering_operations``: number of steering instants in [t0, t_end] (t0 included).
     * ``rudder_changes``: instants at which delta(k) != delta(k-1) (beyond
       ``change_tol``), delta(-1) = ``initial_rudder`` (0 = amidships, as the autopilot).
@@ -237,12 +267,16 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
     tol = _time_tol(t)
 
     # --- energy and wear
-    if steering_times is None:
-        tk = steering_instants(t, d, steering_step=steering_step, change_tol=change_tol)
+    if updates is not None:
+        idx = update_rows(updates, n)
+        tk = t[idx]
     else:
-        tk = np.sort(np.asarray(steering_times, dtype=float).ravel())
-        tk = tk[(tk >= t[0] - tol) & (tk <= t[-1] + tol)]
-    idx = np.clip(np.searchsorted(t, tk - tol, side="left"), 0, n - 1)
+        if steering_times is None:
+            tk = steering_instants(t, d, steering_step=steering_step, change_tol=change_tol)
+        else:
+            tk = np.sort(np.asarray(steering_times, dtype=float).ravel())
+            tk = tk[(tk >= t[0] - tol) & (tk <= t[-1] + tol)]
+        idx = np.clip(np.searchsorted(t, tk - tol, side="left"), 0, n - 1)
     dk = d[idx]
     J = float(np.sum((dk * DEG_PER_RAD) ** 2))
     prev = np.concatenate([[0.0 if initial_rudder is None else float(initial_rudder)], dk[:-1]])

@@ -15,7 +15,7 @@ class MetricKind(NamedTuple):
 
 METRIC_KINDS = {
     "course_keeping": MetricKind(
-        frozenset({"heading", "rudder"}), frozenset({"setpoint_deg", "change_time"}),
+        frozenset({"heading", "rudder"}), frozenset({"setpoint_deg", "change_time", "updates"}),
         ("J_deg2", "steering_operations", "rudder_changes", "integral_delta_sq_rad2s", "rudder_travel_rad",
          "overshoot_deg", "rise_time_s", "settling_time_s", "heading_rms_deg")),
     "turning_circle": MetricKind(
@@ -30,7 +30,11 @@ METRIC_KINDS = {
         frozenset({"heading", "yaw_rate", "release_time"}), frozenset({"north", "east"}),
         ("residual_yaw_rate_deg_s", "time_constant_s", "yaw_rate_at_release_deg_s")),
 }
-METRIC_SIGNALS = {"heading", "rudder", "north", "east", "yaw_rate"}  # keys whose values are logged columns
+METRIC_SIGNALS = {"heading", "rudder", "north", "east", "yaw_rate", "updates"}  # keys naming logged columns
+# the unit the metrics compute in, for each signal key; a column in another unit of the
+# same quantity (deg, deg/s, km, ...) is converted; "updates" (a counter) takes any unit
+METRIC_UNITS = {"heading": "rad", "rudder": "rad", "north": "m", "east": "m", "yaw_rate": "rad/s"}
+METRIC_QUANTITY = {"rad": "an angle", "m": "a length", "rad/s": "an angular rate"}
 
 # views of METRIC_KINDS
 METRIC_KEYS = {kind: (set(k.required), set(k.optional)) for kind, k in METRIC_KINDS.items()}

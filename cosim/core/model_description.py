@@ -34,6 +34,8 @@ class Variable:
     unit: Optional[str]
     start: object
     description: str
+    min: Optional[float] = None  # declared on the variable or its declared type
+    max: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -60,6 +62,19 @@ class FmuInterface:
                             and (name.lower() in n.lower() or n.lower() in name.lower()))
             hint = f"; did you mean {', '.join(close[:5])}?" if close else ""
             raise KeyError(f"{owner or self.path.name} has no variable {name!r}{hint}") from None
+
+
+def _bound(variable, which: str) -> Optional[float]:
+    """A declared min or max (the variable's own, else its declared type's), as a number."""
+    value = getattr(variable, which, None)
+    if value is None and variable.declaredType is not None:
+        value = getattr(variable.declaredType, which, None)
+    if value is None or value == "":
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return None
 
 
 def sha256_of(path: Path) -> str:
@@ -112,7 +127,7 @@ def read(path) -> FmuInterface:
         variables[v.name] = Variable(
             name=v.name, value_reference=int(v.valueReference), type=v.type,
             causality=v.causality, variability=v.variability, unit=unit or None, start=v.start,
-            description=v.description or "")
+            description=v.description or "", min=_bound(v, "min"), max=_bound(v, "max"))
     binary = f"binaries/linux64/{md.coSimulation.modelIdentifier}.so"
     import platform
     if platform.system() == "Linux" and binary not in names:

@@ -69,10 +69,24 @@ def write_metadata(path: Path, metadata: dict) -> None:
     Path(path).write_text(json.dumps(metadata, indent=2, sort_keys=False, default=str) + "\n")
 
 
-def read_csv(path: Path) -> dict:
-    """Every column of a result CSV as a float array; no rows gives empty arrays."""
+def read_csv(path: Path):
+    """Every column of a result CSV as a float array (no rows gives empty arrays), as a
+    :class:`cosim.core.columns.Columns` that knows each column's unit from the run's
+    metadata beside the CSV (``<name>.metadata.json``; units unknown without it)."""
+    from .columns import Columns, definitions_from_json
+    path = Path(path)
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     header, body = rows[0], rows[1:]
     data = np.array([[float(x) for x in row] for row in body]) if body else np.zeros((0, len(header)))
-    return {name: data[:, i] for i, name in enumerate(header)}
+    column_units, definitions = {}, {}
+    meta = path.with_name(path.name[:-len(".csv")] + ".metadata.json") if path.name.endswith(".csv") else None
+    if meta is not None and meta.is_file():
+        try:
+            metadata = json.loads(meta.read_text())
+            column_units = metadata.get("column_units") or {}
+            definitions = definitions_from_json(metadata.get("unit_definitions"))
+        except (ValueError, KeyError, TypeError, AttributeError):
+            column_units, definitions = {}, {}  # not our metadata: units unknown
+    return Columns({name: data[:, i] for i, name in enumerate(header)},
+                   {k: v for k, v in column_units.items() if k in header}, definitions)

@@ -27,6 +27,11 @@ Layout of a scenario file::
     from = "autopilot.rudder_order"
     to = "ship.rudder_order"
     # assume_unit = "deg"       # what an end without a declared unit means
+    # gain = 1.0, offset = 0.0  # to = gain * from + offset (offset in the input's unit)
+
+    [[connections]]             # a sum: each output converted to the input's unit, then added
+    from = ["ship.heading", "disturbances.heading_disturbance"]
+    to = "autopilot.heading_measured"
 
     [[events]]
     time = 0.0
@@ -101,14 +106,37 @@ class Component(Strict):
 
 
 class Connection(Strict):
-    source: str = Field(alias="from")
+    """An output to an input, or a signal block: ``from`` a list of outputs feeds their
+    sum, and ``gain`` and ``offset`` transform it: to = gain * sum(from) + offset, each
+    output converted to the input's unit first, ``offset`` in the input's unit (SSP's and
+    OSP-IS's LinearTransformation; OSP-IS's Sum). ``assume_unit``: what an end without a
+    declared unit means."""
+    source: Union[str, list[str]] = Field(alias="from")
     target: str = Field(alias="to")
     assume_unit: Optional[str] = None
+    gain: float = 1.0
+    offset: float = 0.0
 
     @field_validator("source", "target")
     @classmethod
     def _endpoints(cls, v, info):
+        if isinstance(v, list):
+            if len(v) < 2:
+                raise ValueError("a summing connection lists at least two outputs in 'from' "
+                                 "(a single output is a plain string)")
+            if len(set(v)) != len(v):
+                raise ValueError(f"'from' lists an output twice: {v} (use 'gain' to scale it)")
+            return [dotted(x, info.field_name) for x in v]
         return dotted(v, info.field_name)
+
+    @property
+    def sources(self) -> list[str]:
+        return self.source if isinstance(self.source, list) else [self.source]
+
+    @property
+    def is_block(self) -> bool:
+        """A sum, gain or offset (more than copying a value, with a unit conversion)."""
+        return isinstance(self.source, list) or self.gain != 1.0 or self.offset != 0.0
 
 
 class Condition(Strict):

@@ -21,6 +21,7 @@ from typing import Callable, Optional, Union
 
 from ..errors import SimulationError
 from . import algorithms, recorder
+from .columns import definitions_to_json
 from . import scenario as scenario_mod
 from . import system as system_mod
 from .instance import Instance
@@ -48,12 +49,20 @@ class Coupling:
                        for name, instance in instances.items()}
         self._writes: dict = {name: [] for name in instances}
         grouped: dict = {}
+        summed: dict = {}  # connection -> its terms, for the connections that add several outputs
         for link in links:
             target = link.target
+            term = (self.visible[link.source.component],
+                    (link.source.variable.type, link.source.variable.value_reference),
+                    None if link.convert.identity else link.convert)
+            if link.terms > 1:
+                if link.connection in summed:
+                    summed[link.connection].append(term)
+                    continue
+                summed[link.connection] = [term]
+                term = ({None: None}, None, _Sum(summed[link.connection]))  # the sum of its terms
             sources, refs = grouped.setdefault((target.component, target.variable.type), ([], []))
-            sources.append((self.visible[link.source.component],
-                            (link.source.variable.type, link.source.variable.value_reference),
-                            None if link.convert.identity else link.convert))
+            sources.append(term)
             refs.append(target.variable.value_reference)
         for (component, vtype), (sources, refs) in grouped.items():
             self._writes[component].append((instances[component].writer(vtype, refs), sources))
@@ -96,6 +105,17 @@ class Coupling:
             out.append(seen[key] if key in seen else
                        self.instances[e.component].get(e.variable.type, [e.variable.value_reference])[0])
         return out
+
+
+class _Sum:
+    """The value of a summing connection: the sum of its converted terms, in file order.
+    Called like a Conversion in ``Coupling.transfer`` (its argument is not used)."""
+
+    def __init__(self, terms: list):
+        self.terms = terms  # (visible values, key, Conversion or None)
+
+    def __call__(self, _unused) -> float:
+        return sum(seen[key] if convert is None else convert(seen[key]) for seen, key, convert in self.terms)
 
 
 def observed_variables(system) -> dict:
@@ -341,6 +361,8 @@ class Simulation:
             "conditional_events_fired": [{"time": t, "event": i} for t, i in self.fired],
             "fmus": fmus,
             "results": str(self.result_csv),
+            "column_units": self.system.column_units,
+            "unit_definitions": definitions_to_json(self.system.unit_definitions),
             "rows": self._recorder.rows if self._recorder else 0,
             "wall_time_s": (wallclock.perf_counter() - self._started) if self._started else 0.0,
             "tools": recorder.tool_versions(),

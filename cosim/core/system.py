@@ -10,6 +10,7 @@ from typing import Optional
 
 from ..errors import FmuError, ScenarioError
 from . import model_description, units
+from .metric_kinds import METRIC_QUANTITY, METRIC_UNITS
 from .model_description import FmuInterface, Variable
 from .scenario import Quantity, Scenario, fmu_path
 
@@ -29,9 +30,15 @@ class Endpoint:
 
 @dataclass(frozen=True)
 class Link:
+    """One output into one input: target = convert(source). A summing connection is
+    ``terms`` links to the same target (its position in the scenario: ``connection``),
+    whose converted values are added; each ``convert`` holds the unit conversion, the
+    connection's gain and (on the first term) its offset."""
     source: Endpoint
     target: Endpoint
     convert: units.Conversion
+    connection: int = 0
+    terms: int = 1
 
 
 @dataclass(frozen=True)
@@ -67,6 +74,8 @@ class System:
     multiples: dict = field(default_factory=dict)  # component -> its step in base steps
     triggers: list = field(default_factory=list)  # conditional events, in sequence
     columns: list = field(default_factory=list)  # (column name, Conversion) per logged endpoint
+    column_units: dict = field(default_factory=dict)  # column -> its unit (None: undeclared); time: s
+    unit_definitions: dict = field(default_factory=dict)  # unit name -> the FMU's UnitDefinition
     ticks: int = 0  # base steps from start to stop time (scenario.ticks, computed once)
     single_rate: bool = False  # every component steps at the base step
 
@@ -76,7 +85,23 @@ class System:
 
 
 def checked_value(component: str, var: Variable, raw, interface: FmuInterface, where: str):
-    """Check and convert one parameter/start/event value for ``var``."""
+    """Check and convert one parameter/start/event value for ``var``: its type, then its
+    declared min/max (in the variable's unit)."""
+    value = _typed_value(component, var, raw, interface, where)
+    shown = f"{raw.value:g} {raw.unit} = {value:g} {var.unit or ''}".rstrip() if isinstance(raw, Quantity) \
+        else repr(value)
+    unit = f" {var.unit}" if var.unit else ""
+    if var.type in ("Real", "Integer"):
+        if var.min is not None and value < var.min:
+            raise ScenarioError(f"{where}: {component}.{var.name} = {shown} is below its declared minimum "
+                                f"{var.min:g}{unit} ({interface.path.name})")
+        if var.max is not None and value > var.max:
+            raise ScenarioError(f"{where}: {component}.{var.name} = {shown} is above its declared maximum "
+                                f"{var.max:g}{unit} ({interface.path.name})")
+    return value
+
+
+def _typed_value(component: str, var: Variable, raw, interface: FmuInterface, where: str):
     if isinstance(raw, Quantity):
         if var.type != "Real":
             raise ScenarioError(f"{where}: {component}.{var.name} is {var.type}; a value with a unit "
@@ -132,34 +157,51 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
 
     links, connected = [], {}
     for i, c in enumerate(scenario.connections):
-        where = f"connections[{i}] ({c.source} -> {c.target})"
-        a, b = endpoint(c.source, where + ".from"), endpoint(c.target, where + ".to")
-        if a is None or b is None:
+        shown = " + ".join(c.sources)
+        where = f"connections[{i}] ({shown if c.gain == 1.0 else f'{c.gain:g} * ({shown})'}" \
+                f"{f' + {c.offset:g}' if c.offset else ''} -> {c.target})"
+        b = endpoint(c.target, where + ".to")
+        ends = [endpoint(dotted_source, where + ".from") for dotted_source in c.sources]
+        if b is None or None in ends:
             continue
-        if a.variable.causality != "output":
-            problems.append(f"{where}: {a.label} has causality {a.variable.causality}; "
-                            f"a connection starts at an output")
         if b.variable.causality != "input":
             problems.append(f"{where}: {b.label} has causality {b.variable.causality}; "
                             f"a connection ends at an input")
-        if a.variable.type != b.variable.type:
-            problems.append(f"{where}: type {a.variable.type} ({a.label}) does not match "
-                            f"{b.variable.type} ({b.label})")
-            continue
         if (b.component, b.variable.name) in connected:
-            problems.append(f"{where}: {b.label} is already fed by {connected[b.component, b.variable.name]}")
-        connected[b.component, b.variable.name] = a.label
-        convert = units.IDENTITY
-        if a.variable.type == "Real":
-            from_unit = a.variable.unit or c.assume_unit
-            to_unit = b.variable.unit or c.assume_unit
-            try:
-                convert = units.conversion(from_unit, interfaces[a.component].units, to_unit,
-                                           interfaces[b.component].units, f"{where}: {a.label} -> {b.label}")
-            except units.UnitError as error:
-                problems.append(str(error))
+            problems.append(f"{where}: {b.label} is already fed by {connected[b.component, b.variable.name]} "
+                            f"(to add several outputs into one input, list them in one connection: "
+                            f"from = [...])")
+        connected[b.component, b.variable.name] = " + ".join(a.label for a in ends)
+        if c.is_block and b.variable.type != "Real":
+            problems.append(f"{where}: {b.label} is {b.variable.type}; a sum, gain or offset needs Real variables")
+            continue
+        terms = []
+        for a in ends:
+            if a.variable.causality != "output":
+                problems.append(f"{where}: {a.label} has causality {a.variable.causality}; "
+                                f"a connection starts at an output")
+            if a.variable.type != b.variable.type:
+                problems.append(f"{where}: type {a.variable.type} ({a.label}) does not match "
+                                f"{b.variable.type} ({b.label})")
                 continue
-        links.append(Link(a, b, convert))
+            convert = units.IDENTITY
+            if a.variable.type == "Real":
+                from_unit = a.variable.unit or c.assume_unit
+                to_unit = b.variable.unit or c.assume_unit
+                try:
+                    convert = units.conversion(from_unit, interfaces[a.component].units, to_unit,
+                                               interfaces[b.component].units, f"{where}: {a.label} -> {b.label}")
+                except units.UnitError as error:
+                    problems.append(str(error))
+                    continue
+            terms.append((a, convert))
+        if len(terms) != len(ends):
+            continue
+        for k, (a, convert) in enumerate(terms):
+            if c.is_block:  # to = gain * sum_k convert_k(from_k) + offset: the offset once, on the first term
+                convert = units.Conversion(c.gain * convert.factor,
+                                           c.gain * convert.offset + (c.offset if k == 0 else 0.0))
+            links.append(Link(a, b, convert, connection=i, terms=len(terms)))
 
     def setting(component: str, name: str, raw, where: str, allowed: tuple) -> Optional[Setting]:
         target = endpoint(f"{component}.{name}", where)
@@ -188,10 +230,17 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         if scenario.steering.component is None:
             problems.append("steering.parameter needs steering.component")
         else:
+            # steering.step is in s: converted to the parameter's declared unit (ms, min, ...);
+            # a parameter in another quantity (deg, ...) is refused; one without a unit gets s
+            target = interfaces.get(scenario.steering.component)
+            variable = target.variables.get(scenario.steering.parameter) if target is not None else None
+            raw = scenario.steering.step
+            if variable is not None and variable.type == "Real" and variable.unit is not None:
+                raw = Quantity(value=raw, unit="s")
             steering = setting(scenario.steering.component, scenario.steering.parameter,
-                               scenario.steering.step, "steering.parameter", ("parameter",))
+                               raw, "steering.parameter", ("parameter",))
 
-    fed = {(link.target.component, link.target.variable.name): link.source.label for link in links}
+    fed = dict(connected)
 
     def not_fed(s: Optional[Setting], where: str) -> Optional[Setting]:
         if s is not None and (s.target.component, s.target.variable.name) in fed:
@@ -261,6 +310,7 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
 
     order = scenario.order or list(scenario.components)
     logged, columns = [], []
+    column_units, unit_definitions = {"time": "s"}, {}
     for column, dotted, unit in scenario.logging.columns():
         e = endpoint(dotted, f"logging.variables.{column}")
         if e is None:
@@ -275,6 +325,9 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 continue
         logged.append(e)
         columns.append((column, convert))
+        column_units[column] = unit if unit is not None else e.variable.unit
+        if unit is None and e.variable.unit in interfaces[e.component].units:
+            unit_definitions[e.variable.unit] = interfaces[e.component].units[e.variable.unit]
 
     multiples = {}
     for name, comp in scenario.components.items():
@@ -289,14 +342,42 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         if scenario.ticks % multiples[name]:
             problems.append(f"components.{name}.step {step} does not divide the run of "
                             f"{scenario.stop_time} s")
-    logged_columns = {column for column, _ in columns}
-    for kind, spec in scenario.metrics.items():
-        for key, value in spec.items():
-            if isinstance(value, str) and value not in logged_columns:
-                problems.append(f"metrics.{kind}.{key}: {value!r} is not a logged column "
-                                f"(logging.variables: {', '.join(sorted(logged_columns))})")
+    problems += metric_column_problems(scenario.metrics, column_units, unit_definitions,
+                                       {column for column, _ in columns}, "metrics")
     if problems:
         raise ScenarioError(problems, source)
     return System(scenario=scenario, interfaces=interfaces, links=links, parameters=parameters,
                   events=sorted(events.items()), logged=logged, steering=steering, order=order,
-                  multiples=multiples, triggers=conditional, columns=columns)
+                  multiples=multiples, triggers=conditional, columns=columns, column_units=column_units,
+                  unit_definitions=unit_definitions)
+
+
+def metric_column_problems(metric_specs: dict, column_units: dict, definitions: dict, logged: set,
+                           where: str) -> list[str]:
+    """What keeps the logged columns from serving the metrics: a column not logged, or
+    one whose unit is not the quantity the metric needs (metric_kinds.METRIC_UNITS)."""
+    problems = []
+    for kind, spec in metric_specs.items():
+        for key, value in spec.items():
+            if not isinstance(value, str):
+                continue
+            if value not in logged:
+                problems.append(f"{where}.{kind}.{key}: {value!r} is not a logged column "
+                                f"(logging.variables: {', '.join(sorted(logged))})")
+                continue
+            wanted = METRIC_UNITS.get(key)
+            if wanted is None:
+                continue
+            unit = column_units.get(value)
+            if unit is None:
+                problems.append(f"{where}.{kind}.{key}: column {value!r} has no unit (its FMU declares "
+                                f"none), and {key} must be in {wanted!r} or a unit convertible to it: "
+                                f"log it with a unit, e.g. {value} = {{ variable = ..., unit = \"{wanted}\" }} "
+                                f"if the FMU's value is in {wanted}")
+                continue
+            try:
+                units.conversion(unit, definitions, wanted, {}, f"{where}.{kind}.{key} (column {value!r})")
+            except units.UnitError:
+                problems.append(f"{where}.{kind}.{key}: column {value!r} is in {unit!r}, which cannot "
+                                f"serve as {key} (needs {METRIC_QUANTITY[wanted]}, e.g. {wanted!r})")
+    return problems
