@@ -164,9 +164,19 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
         ends = [endpoint(dotted_source, where + ".from") for dotted_source in c.sources]
         if b is None or None in ends:
             continue
+        for a in ends:
+            if a.variable.causality != "output":
+                problems.append(f"{where}: {a.label} has causality {a.variable.causality}; "
+                                f"a connection starts at an output")
         if b.variable.causality != "input":
             problems.append(f"{where}: {b.label} has causality {b.variable.causality}; "
                             f"a connection ends at an input")
+        mismatched = [a for a in ends if a.variable.type != b.variable.type]
+        for a in mismatched:
+            problems.append(f"{where}: type {a.variable.type} ({a.label}) does not match "
+                            f"{b.variable.type} ({b.label})")
+        if mismatched:
+            continue
         if (b.component, b.variable.name) in connected:
             problems.append(f"{where}: {b.label} is already fed by {connected[b.component, b.variable.name]} "
                             f"(to add several outputs into one input, list them in one connection: "
@@ -177,13 +187,6 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
             continue
         terms = []
         for a in ends:
-            if a.variable.causality != "output":
-                problems.append(f"{where}: {a.label} has causality {a.variable.causality}; "
-                                f"a connection starts at an output")
-            if a.variable.type != b.variable.type:
-                problems.append(f"{where}: type {a.variable.type} ({a.label}) does not match "
-                                f"{b.variable.type} ({b.label})")
-                continue
             convert = units.IDENTITY
             if a.variable.type == "Real":
                 from_unit = a.variable.unit or c.assume_unit
