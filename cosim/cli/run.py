@@ -29,6 +29,9 @@ def add_parsers(sub, root: Path) -> None:
     run.add_argument("--output-visibility", choices=("communication_point", "after_step"), default=None,
                      help="override when a slower component's outputs become visible: at its "
                           "communication points (default; libcosim too) or as soon as it has stepped (ecos)")
+    run.add_argument("--algorithm", choices=("jacobi", "gauss_seidel"), default=None,
+                     help="override the scenario's (and its variants') algorithm; gauss_seidel steps in "
+                          "the scenario's order, else in the file order of the components")
     run.add_argument("--no-plots", action="store_true", help="do not draw PNGs")
     run.add_argument("--fmu-logging", action="store_true", help="instantiate FMUs with loggingOn")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -75,6 +78,9 @@ def _load(args, cleanup: contextlib.ExitStack):
         scenario = scenario.model_copy(update={"output_visibility": args.output_visibility})
     if args.steering_step is not None:
         scenario = _with_steering_step(scenario, args.steering_step)
+    if getattr(args, "algorithm", None) is not None:
+        from ..core.scenario import with_algorithm
+        scenario = with_algorithm(scenario, args.algorithm)
     return scenario
 
 

@@ -54,7 +54,11 @@ def _dispatch(env, instance_name, status, category, message):
     name = (instance_name or b"").decode("utf-8", "replace")
     text = (message or b"").decode("utf-8", "replace")
     if status >= 3:
+        # the error is raised with the FmuCallError of the call that failed, which carries this
+        # text: logged at INFO (shown with -v), or a CLI user would read the message twice
         _LAST_MESSAGE[name] = text
+        LOG.info("[%s] %s", name, text)
+        return
     LOG.log(_LEVEL.get(status, logging.ERROR), "[%s] %s", name, text)
 
 

@@ -234,6 +234,8 @@ class Compare(Strict):
 class Variant(Strict):
     """One case of a study: the scenario with these changes."""
     label: str
+    algorithm: Optional[Literal["jacobi", "gauss_seidel"]] = None  # replaces the scenario's
+    order: Optional[list[str]] = None  # replaces the scenario's order
     steering_step: Optional[float] = Field(None, ge=0.0)
     parameters: dict[str, Value] = {}  # "component.variable" -> start value
     events: Optional[list[Event]] = None  # replaces the scenario's events
@@ -322,6 +324,10 @@ class Scenario(Strict):
         data = self.model_dump(mode="python", by_alias=True,
                                exclude={"source", "variants", "references", "compare"})
         data["name"] = f"{self.name}_{slug(variant.label)}"[:100]
+        if variant.algorithm is not None:
+            data["algorithm"] = variant.algorithm
+        if variant.order is not None:
+            data["order"] = list(variant.order)
         if variant.steering is not None:
             data["steering"] = variant.steering.model_dump(mode="python", by_alias=True)
         if variant.steering_step is not None:
@@ -353,6 +359,18 @@ class Scenario(Strict):
 
     def folder(self) -> Path:
         return self.source.parent if self.source is not None else Path.cwd()
+
+
+def with_algorithm(scenario: Scenario, algorithm: str) -> Scenario:
+    """The scenario (and its variants) run with ``algorithm`` ("jacobi", "gauss_seidel");
+    Gauss-Seidel steps in ``order``, or the file order of the components if none is given."""
+    data = scenario.model_dump(mode="python", by_alias=True, exclude={"source"})
+    data["algorithm"] = algorithm
+    if algorithm == "gauss_seidel" and not data.get("order"):
+        data["order"] = list(data["components"])
+    for variant in data.get("variants") or []:
+        variant["algorithm"] = None
+    return from_dict(data, f"{scenario.source or scenario.name} (--algorithm {algorithm})", scenario.source)
 
 
 def slug(text: str) -> str:

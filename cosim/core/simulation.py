@@ -19,7 +19,7 @@ import time as wallclock
 from pathlib import Path
 from typing import Callable, Optional, Union
 
-from ..errors import SimulationError
+from ..errors import FmuCallError, ScenarioError, SimulationError
 from . import algorithms, recorder
 from .columns import definitions_to_json
 from . import scenario as scenario_mod
@@ -177,6 +177,7 @@ class Simulation:
     # ------------------------------------------------------------------ lifecycle
     def initialize(self) -> None:
         self._started = wallclock.perf_counter()
+        created = not self.out.exists()
         self.out.mkdir(parents=True, exist_ok=True)
         if self.work_dir is not None:
             Path(self.work_dir).mkdir(parents=True, exist_ok=True)
@@ -207,7 +208,27 @@ class Simulation:
             self._record(final=False)
         except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
+            if isinstance(error, FmuCallError) and error.call != "fmi2Instantiate":
+                # an FMU refusing the scenario's parameters or start values is bad input; nothing
+                # was computed, so this run's files go (and its folder, if it made it)
+                self._remove_outputs(created)
+                source = self.scenario.source or self.scenario.name
+                fmu = self.system.interfaces[error.instance].path.name if error.instance in self.system.interfaces \
+                    else "its FMU"
+                raise ScenarioError(f"{source}: component {error.instance!r} ({fmu}) refused the scenario's "
+                                    f"values during initialization: "
+                                    f"{error.args[0].split(': ', 1)[-1] if ': ' in error.args[0] else error}") \
+                    from None
             raise self._as_simulation_error(error) from None
+
+    def _remove_outputs(self, folder_created: bool) -> None:
+        for path in (self.result_csv, self.metadata_json):
+            path.unlink(missing_ok=True)
+        if folder_created:
+            try:
+                self.out.rmdir()
+            except OSError:
+                pass
 
     def step(self) -> None:
         """Advance one base step."""
