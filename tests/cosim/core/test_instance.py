@@ -9,6 +9,7 @@ import json
 import pytest
 
 from cosim.core import simulation
+from cosim.errors import ScenarioError
 from cosim.core.instance import FmuCallError, Instance
 from cosim.core.model_description import read
 from tests.support.scenarios import build_scenario, failing_loop, loop_dict, read_rows
@@ -20,7 +21,7 @@ def test_an_error_at_initialization_gets_no_fmi2terminate(fmus_dir, tmp_path, fm
     data = loop_dict(5.0)
     data["components"]["ship"]["parameters"] = {"T": -1.0}  # refused in initialization mode
     sim = simulation.Simulation(build_scenario(data), fmus=fmus_dir, out=tmp_path)
-    with pytest.raises(simulation.SimulationError, match="refused T = -1"):
+    with pytest.raises(ScenarioError, match="refused T = -1"):  # bad input: the FMU refused a value
         sim.run()
     # the others were still in initialization mode: freed, not terminated
     calls = [(who, c) for who, c in fmi_calls if c in ("terminate", "freeInstance")]
@@ -80,14 +81,20 @@ def test_an_fmu_error_mid_run_stops_the_master(fmus_dir, tmp_path, fmi_calls):
     assert json.loads(sim.metadata_json.read_text())["status"] == "failed"  # not overwritten
 
 
-def test_an_error_at_initialization(fmus_dir, tmp_path):
+def test_an_fmu_refusing_a_value_at_initialization_is_bad_input_naming_the_scenario_and_leaves_no_folder(
+        fmus_dir, tmp_path):
     data = loop_dict(10.0)
     data["components"]["ship"]["parameters"] = {"T": -1.0}
-    sim = simulation.Simulation(build_scenario(data), fmus=fmus_dir, out=tmp_path)
-    with pytest.raises(simulation.SimulationError, match="FMU instance 'ship'.*at t = 0 s"):
+    path = tmp_path / "refused.toml"
+    path.write_text("")
+    sim = simulation.Simulation(build_scenario(data, str(path), path), fmus=fmus_dir, out=tmp_path / "out")
+    with pytest.raises(ScenarioError) as info:
         sim.run()
-    meta = json.loads(sim.metadata_json.read_text())
-    assert meta["status"] == "failed" and meta["rows"] == 0
+    text = str(info.value)
+    assert text.startswith(str(path)) and "component 'ship' (ShipPlant.fmu)" in text
+    assert "refused T = -1" in text and "during initialization" in text
+    assert text.count("refused T = -1") == 1
+    assert not (tmp_path / "out").exists()  # nothing was computed: no results folder
 
 
 def test_the_instance_state_machine_after_an_error(fmus_dir, tmp_path):
