@@ -24,8 +24,8 @@ import numpy as np
 
 from ..core.columns import Columns
 from ..core.metric_kinds import HEADLINE, METRIC_UNITS
-from ..errors import UnitError
 from ..core.recorder import read_csv
+from ..errors import UnitError
 from . import metrics
 from .plots import run_plots
 

@@ -21,9 +21,9 @@ from typing import Callable, Optional, Union
 
 from ..errors import FmuCallError, ScenarioError, SimulationError
 from . import algorithms, recorder
-from .columns import definitions_to_json
 from . import scenario as scenario_mod
 from . import system as system_mod
+from .columns import definitions_to_json
 from .instance import Instance
 from .scenario import Scenario
 from .system import Endpoint, Setting

@@ -100,6 +100,13 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
     sys = system_mod.build(scenario, fmus_folder)
     source = str(scenario.source or scenario.name)
     problems, skipped = [], []
+    blocks = [(i, c) for i, c in enumerate(scenario.connections) if c.is_block]
+    for i, c in blocks:
+        problems.append(f"{source}: connections[{i}] ({' + '.join(c.sources)} -> {c.target}): a signal block "
+                        f"(sum, gain {c.gain:g}, offset {c.offset:g}); a container FMU copies values unchanged: "
+                        f"run it with this master (SSP holds a gain and offset, OSP-IS too)")
+    if blocks:
+        raise ContainerError("\n".join(problems))
     for i, (c, link) in enumerate(zip(scenario.connections, sys.links)):
         if not link.convert.identity:
             problems.append(

@@ -41,7 +41,7 @@ from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
 from ..errors import ScenarioError
-from ._common import link_conversions, same_conversion
+from ._common import link_conversions, refuse_sums, same_conversion
 from ._xml import child, children, local, number
 
 SYSTEM_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -227,6 +227,8 @@ def export(scenario, fmus_folder, folder) -> tuple[Path, list[str]]:
     # shared with SSP: one spelling of typed values (xs:double, xs:boolean), the t0 values
     from .ssp import initial_values, t0_settings, value_text
     sys = system_mod.build(scenario, fmus_folder)
+    refuse_sums(scenario, sys, "this OSP-IS export", "writes LinearTransformation functions only, not the Sum "
+                                                    "function (run it with this master)")
     skipped = not_exported(scenario, sys)
     for s in t0_settings(sys):
         var = s.target.variable

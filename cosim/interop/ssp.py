@@ -34,7 +34,7 @@ from xml.etree import ElementTree as ET
 from ..core import system as system_mod
 from ..core.scenario import Scenario, from_dict
 from ..errors import ScenarioError
-from ._common import link_conversions, same_conversion
+from ._common import link_conversions, refuse_sums, same_conversion
 from ._xml import local, number
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -129,6 +129,8 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
     for name in sys.order:
         if archive.resolve() == sys.interfaces[name].path.resolve():
             raise ScenarioError(f"{archive}: is the FMU of component {name!r}: write the archive elsewhere")
+    refuse_sums(scenario, sys, "SSP 1.0", "connects one output to each input connector and has no sum block "
+                                          "(run it with this master, or split the sum into a model of its own)")
     skipped = not_exported(scenario, "SSP")
     root = ET.Element(_q("ssd", "SystemStructureDescription"), {"version": "1.0", "name": scenario.name})
     system = ET.SubElement(root, _q("ssd", "System"), {"name": scenario.name,

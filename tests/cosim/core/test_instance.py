@@ -9,9 +9,9 @@ import json
 import pytest
 
 from cosim.core import simulation
-from cosim.errors import ScenarioError
 from cosim.core.instance import FmuCallError, Instance
 from cosim.core.model_description import read
+from cosim.errors import ScenarioError
 from tests.support.scenarios import build_scenario, failing_loop, loop_dict, read_rows
 
 
