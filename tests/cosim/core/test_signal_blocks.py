@@ -26,7 +26,8 @@ def c_ship_loop(c_fmus, stop_time=60.0, summed=True):
     data["connections"] = [
         {"from": "autopilot.rudder_order", "to": "ship.delta_cmd_deg"},
         {"from": "disturbances.disturbance_rudder", "to": "ship.delta_dist_deg"},
-        {"from": list(SUMMED["from"]), "to": SUMMED["to"]} if summed else {"from": "ship.psi_meas_deg", "to": "autopilot.heading_measured"},
+        {"from": list(SUMMED["from"]), "to": SUMMED["to"]} if summed
+        else {"from": "ship.psi_meas_deg", "to": "autopilot.heading_measured"},
         {"from": "ship.psi_deg", "to": "disturbances.heading"}]
     data["logging"] = {"variables": {
         "heading": "ship.psi_deg",
