@@ -68,7 +68,9 @@ def test_a_negative_fault_time_never_fires_and_a_bad_kind_is_refused(tmp_path, f
     assert code == 0, stderr
     scenario = fault_scenario(tmp_path, fmus_dir, "explode", stop_time=3.0)
     code, _, stderr = nfad("run", scenario, "--fmus", fmus_dir, "--out", tmp_path / "bad", "-q", "--no-plots")
-    assert code == 3 and "fault_kind" in stderr and "explode" in stderr, stderr
+    # refused by the FMU during initialization: bad input (exit 2), printed once
+    assert code == 2 and "fault_kind" in stderr and "explode" in stderr, stderr
+    assert stderr.count("refused fault_kind") == 1 and not (tmp_path / "bad").exists(), stderr
 
 
 def test_an_fmu_that_aborts_its_host_leaves_a_readable_csv_prefix(tmp_path, fmus_dir):
