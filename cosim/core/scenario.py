@@ -27,6 +27,11 @@ Layout of a scenario file::
     from = "autopilot.rudder_order"
     to = "ship.rudder_order"
     # assume_unit = "deg"       # what an end without a declared unit means
+    # gain = 1.0, offset = 0.0  # to = gain * from + offset (offset in the input's unit)
+
+    [[connections]]             # a sum: each output converted to the input's unit, then added
+    from = ["ship.heading", "disturbances.heading_disturbance"]
+    to = "autopilot.heading_measured"
 
     [[events]]
     time = 0.0
@@ -104,14 +109,37 @@ class Component(Strict):
 
 
 class Connection(Strict):
-    source: str = Field(alias="from")
+    """An output to an input, or a signal block: ``from`` a list of outputs feeds their
+    sum, and ``gain`` and ``offset`` transform it: to = gain * sum(from) + offset, each
+    output converted to the input's unit first, ``offset`` in the input's unit (SSP's and
+    OSP-IS's LinearTransformation; OSP-IS's Sum). ``assume_unit``: what an end without a
+    declared unit means."""
+    source: Union[str, list[str]] = Field(alias="from")
     target: str = Field(alias="to")
     assume_unit: Optional[str] = None
+    gain: float = 1.0
+    offset: float = 0.0
 
     @field_validator("source", "target")
     @classmethod
     def _endpoints(cls, v, info):
+        if isinstance(v, list):
+            if len(v) < 2:
+                raise ValueError("a summing connection lists at least two outputs in 'from' "
+                                 "(a single output is a plain string)")
+            if len(set(v)) != len(v):
+                raise ValueError(f"'from' lists an output twice: {v} (use 'gain' to scale it)")
+            return [dotted(x, info.field_name) for x in v]
         return dotted(v, info.field_name)
+
+    @property
+    def sources(self) -> list[str]:
+        return self.source if isinstance(self.source, list) else [self.source]
+
+    @property
+    def is_block(self) -> bool:
+        """A sum, gain or offset (more than copying a value, with a unit conversion)."""
+        return isinstance(self.source, list) or self.gain != 1.0 or self.offset != 0.0
 
 
 class Condition(Strict):
@@ -227,6 +255,8 @@ class Plots(Strict):
 class Variant(Strict):
     """One case of a study: the scenario with these changes."""
     label: str
+    algorithm: Optional[Literal["jacobi", "gauss_seidel"]] = None  # replaces the scenario's
+    order: Optional[list[str]] = None  # replaces the scenario's order
     steering_step: Optional[float] = Field(None, ge=0.0)
     parameters: dict[str, Value] = {}  # "component.variable" -> start value
     events: Optional[list[Event]] = None  # replaces the scenario's events
@@ -316,6 +346,10 @@ class Scenario(Strict):
         data = self.model_dump(mode="python", by_alias=True,
                                exclude={"source", "variants", "references", "compare"})
         data["name"] = f"{self.name}_{slug(variant.label)}"[:100]
+        if variant.algorithm is not None:
+            data["algorithm"] = variant.algorithm
+        if variant.order is not None:
+            data["order"] = list(variant.order)
         if variant.steering is not None:
             data["steering"] = variant.steering.model_dump(mode="python", by_alias=True)
         if variant.steering_step is not None:
@@ -347,6 +381,18 @@ class Scenario(Strict):
 
     def folder(self) -> Path:
         return self.source.parent if self.source is not None else Path.cwd()
+
+
+def with_algorithm(scenario: Scenario, algorithm: str) -> Scenario:
+    """The scenario (and its variants) run with ``algorithm`` ("jacobi", "gauss_seidel");
+    Gauss-Seidel steps in ``order``, or the file order of the components if none is given."""
+    data = scenario.model_dump(mode="python", by_alias=True, exclude={"source"})
+    data["algorithm"] = algorithm
+    if algorithm == "gauss_seidel" and not data.get("order"):
+        data["order"] = list(data["components"])
+    for variant in data.get("variants") or []:
+        variant["algorithm"] = None
+    return from_dict(data, f"{scenario.source or scenario.name} (--algorithm {algorithm})", scenario.source)
 
 
 def slug(text: str) -> str:

@@ -19,11 +19,12 @@ import time as wallclock
 from pathlib import Path
 from typing import Callable, Optional, Union
 
-from ..errors import SimulationError
+from ..errors import FmuCallError, ScenarioError, SimulationError
 from . import algorithms, recorder
 from . import pacing as pacing_mod
 from . import scenario as scenario_mod
 from . import system as system_mod
+from .columns import definitions_to_json
 from .instance import Instance
 from .scenario import Scenario
 from .system import Endpoint, Setting
@@ -49,12 +50,20 @@ class Coupling:
                        for name, instance in instances.items()}
         self._writes: dict = {name: [] for name in instances}
         grouped: dict = {}
+        summed: dict = {}  # connection -> its terms, for the connections that add several outputs
         for link in links:
             target = link.target
+            term = (self.visible[link.source.component],
+                    (link.source.variable.type, link.source.variable.value_reference),
+                    None if link.convert.identity else link.convert)
+            if link.terms > 1:
+                if link.connection in summed:
+                    summed[link.connection].append(term)
+                    continue
+                summed[link.connection] = [term]
+                term = ({None: None}, None, _Sum(summed[link.connection]))  # the sum of its terms
             sources, refs = grouped.setdefault((target.component, target.variable.type), ([], []))
-            sources.append((self.visible[link.source.component],
-                            (link.source.variable.type, link.source.variable.value_reference),
-                            None if link.convert.identity else link.convert))
+            sources.append(term)
             refs.append(target.variable.value_reference)
         for (component, vtype), (sources, refs) in grouped.items():
             self._writes[component].append((instances[component].writer(vtype, refs), sources))
@@ -97,6 +106,17 @@ class Coupling:
             out.append(seen[key] if key in seen else
                        self.instances[e.component].get(e.variable.type, [e.variable.value_reference])[0])
         return out
+
+
+class _Sum:
+    """The value of a summing connection: the sum of its converted terms, in file order.
+    Called like a Conversion in ``Coupling.transfer`` (its argument is not used)."""
+
+    def __init__(self, terms: list):
+        self.terms = terms  # (visible values, key, Conversion or None)
+
+    def __call__(self, _unused) -> float:
+        return sum(seen[key] if convert is None else convert(seen[key]) for seen, key, convert in self.terms)
 
 
 def observed_variables(system) -> dict:
@@ -162,6 +182,7 @@ class Simulation:
     # ------------------------------------------------------------------ lifecycle
     def initialize(self) -> None:
         self._started = wallclock.perf_counter()
+        created = not self.out.exists()
         self.out.mkdir(parents=True, exist_ok=True)
         if self.work_dir is not None:
             Path(self.work_dir).mkdir(parents=True, exist_ok=True)
@@ -192,7 +213,27 @@ class Simulation:
             self._record(final=False)
         except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
+            if isinstance(error, FmuCallError) and error.call != "fmi2Instantiate":
+                # an FMU refusing the scenario's parameters or start values is bad input; nothing
+                # was computed, so this run's files go (and its folder, if it made it)
+                self._remove_outputs(created)
+                source = self.scenario.source or self.scenario.name
+                fmu = self.system.interfaces[error.instance].path.name if error.instance in self.system.interfaces \
+                    else "its FMU"
+                raise ScenarioError(f"{source}: component {error.instance!r} ({fmu}) refused the scenario's "
+                                    f"values during initialization: "
+                                    f"{error.args[0].split(': ', 1)[-1] if ': ' in error.args[0] else error}") \
+                    from None
             raise self._as_simulation_error(error) from None
+
+    def _remove_outputs(self, folder_created: bool) -> None:
+        for path in (self.result_csv, self.metadata_json):
+            path.unlink(missing_ok=True)
+        if folder_created:
+            try:
+                self.out.rmdir()
+            except OSError:
+                pass
 
     def step(self) -> None:
         """Advance one base step."""
@@ -356,6 +397,8 @@ class Simulation:
             "conditional_events_fired": [{"time": t, "event": i} for t, i in self.fired],
             "fmus": fmus,
             "results": str(self.result_csv),
+            "column_units": self.system.column_units,
+            "unit_definitions": definitions_to_json(self.system.unit_definitions),
             "rows": self._recorder.rows if self._recorder else 0,
             "wall_time_s": (wallclock.perf_counter() - self._started) if self._started else 0.0,
             "tools": recorder.tool_versions(),
