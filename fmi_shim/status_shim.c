@@ -270,6 +270,50 @@ static int g_keep_loaded = 0;
 static char g_load_error[8192];
 
 /* ------------------------------------------------------------------------- */
+/* Fast path (Linux): the hot calls straight into the slave's Python          */
+/* ------------------------------------------------------------------------- */
+/* pythonfmu 0.7.0's C++ layer costs about 4.7 us per call (issue 13: a Python
+ * list of the value references, the slave's method looked up by name, a list
+ * of the results, the log queue walked through attribute names).  For
+ * fmi2GetReal/GetInteger/SetReal/SetInteger and fmi2DoStep the shim calls the
+ * callables that components/fmi/fast.py prepares for each instance, with the
+ * host's arrays converted to and from tuples here, and drains the slave's log
+ * queue as pythonfmu does (into shim_logger: the same status mapping).  The
+ * callables go through the glue's own methods (state table, value checks,
+ * do_step); where the glue must do more than read or write (a refusal, initial
+ * outputs, a state other than stepComplete for a set) they return None/False
+ * and the call takes pythonfmu's path.  A reader that raises is retried on
+ * pythonfmu's path (it changed nothing); a writer or do_step that raises (the
+ * glue never lets that happen) gives fmi2Error with the exception logged, and
+ * the instance stays alive, on pythonfmu's path from then on.
+ * Only the stable ABI is used, resolved with dlsym once Python is in the
+ * process.  Windows: not compiled (no CPython to test it against here). */
+typedef struct ShimPyObject PyObj; /* opaque */
+typedef long shim_ssize_t;         /* Py_ssize_t on LP64 */
+
+#ifndef _WIN32
+#define SHIM_FAST 1
+#endif
+
+enum { FAST_GET_REAL, FAST_GET_INTEGER, FAST_SET_REAL, FAST_SET_INTEGER, FAST_KINDS };
+#define FAST_SLOTS 8
+
+typedef struct {
+    fmi2ValueReference *vr; /* the references this callable was prepared for */
+    size_t nvr;
+    PyObj *fn; /* a callable, or Py_None: "take pythonfmu's path" */
+} FastSlot;
+
+typedef struct {
+    int on;
+    PyObj *port, *queue, *step;
+    FastSlot slots[FAST_KINDS][FAST_SLOTS];
+    int next[FAST_KINDS];
+    int stepped;           /* a fast fmi2DoStep happened since instantiate/reset */
+    double last_ok_end;    /* fmi2LastSuccessfulTime as the fast steps left it */
+} FastState;
+
+/* ------------------------------------------------------------------------- */
 /* Per-instance state                                                        */
 /* ------------------------------------------------------------------------- */
 typedef struct {
@@ -285,6 +329,7 @@ typedef struct {
     uint64_t guid_hash;           /* tags serialized states of this FMU       */
     fmi2FMUstate *states;         /* FMU states handed out and not yet freed  */
     size_t n_states, cap_states;
+    FastState fast;               /* the fast path's Python references        */
 } ShimInstance;
 
 static const char *status_category(fmi2Status s)
@@ -1282,6 +1327,440 @@ static fmi2Status end_call(ShimInstance *s, fmi2Status inner_status, const char 
         return end_call(s_, g_inner.fn(s_->inner), "fmi2" #fn);               \
     } while (0)
 
+#ifdef SHIM_FAST
+typedef struct {
+    int (*GILState_Ensure)(void);
+    void (*GILState_Release)(int);
+    PyObj *(*Sys_GetObject)(const char *);
+    PyObj *(*Dict_GetItemString)(PyObj *, const char *);
+    PyObj *(*Dict_GetItem)(PyObj *, PyObj *);
+    int (*Dict_DelItem)(PyObj *, PyObj *);
+    PyObj *(*Object_GetAttrString)(PyObj *, const char *);
+    PyObj *(*Object_CallObject)(PyObj *, PyObj *);
+    PyObj *(*Object_Str)(PyObj *);
+    PyObj *(*Unicode_FromString)(const char *);
+    int (*Object_IsTrue)(PyObj *);
+    PyObj *(*Tuple_New)(shim_ssize_t);
+    int (*Tuple_SetItem)(PyObj *, shim_ssize_t, PyObj *);
+    PyObj *(*Tuple_GetItem)(PyObj *, shim_ssize_t);
+    PyObj *(*Float_FromDouble)(double);
+    double (*Float_AsDouble)(PyObj *);
+    PyObj *(*Long_FromLong)(long);
+    PyObj *(*Long_FromUnsignedLong)(unsigned long);
+    long (*Long_AsLong)(PyObj *);
+    PyObj *(*Err_Occurred)(void);
+    void (*Err_Clear)(void);
+    void (*Err_Fetch)(PyObj **, PyObj **, PyObj **);
+    const char *(*Unicode_AsUTF8AndSize)(PyObj *, shim_ssize_t *);
+    shim_ssize_t (*List_Size)(PyObj *);
+    PyObj *(*List_GetItem)(PyObj *, shim_ssize_t);
+    int (*List_SetSlice)(PyObj *, shim_ssize_t, shim_ssize_t, PyObj *);
+    void (*IncRef)(PyObj *);
+    void (*DecRef)(PyObj *);
+    unsigned long (*Thread_get_thread_ident)(void);
+    PyObj *None;
+} PyApi;
+
+static PyApi P;
+static int g_py_api = 0; /* 0 not tried, 1 resolved, -1 unavailable */
+
+#define FAST_PROTOCOL 1
+#define FAST_REGISTRY "_nfad_fmi_fastpath"
+
+/* resolve the C API once (global lock held by the caller) */
+static int fast_api(void)
+{
+    void *p;
+    if (g_py_api != 0)
+        return g_py_api > 0;
+    g_py_api = -1;
+#define PYFN(field, name)                                \
+    do {                                                 \
+        p = dlsym(RTLD_DEFAULT, name);                   \
+        if (p == NULL)                                   \
+            return 0;                                    \
+        memcpy(&P.field, &p, sizeof p);                  \
+    } while (0)
+    PYFN(GILState_Ensure, "PyGILState_Ensure");
+    PYFN(GILState_Release, "PyGILState_Release");
+    PYFN(Sys_GetObject, "PySys_GetObject");
+    PYFN(Dict_GetItemString, "PyDict_GetItemString");
+    PYFN(Dict_GetItem, "PyDict_GetItem");
+    PYFN(Dict_DelItem, "PyDict_DelItem");
+    PYFN(Object_GetAttrString, "PyObject_GetAttrString");
+    PYFN(Object_CallObject, "PyObject_CallObject");
+    PYFN(Object_Str, "PyObject_Str");
+    PYFN(Unicode_FromString, "PyUnicode_FromString");
+    PYFN(Object_IsTrue, "PyObject_IsTrue");
+    PYFN(Tuple_New, "PyTuple_New");
+    PYFN(Tuple_SetItem, "PyTuple_SetItem");
+    PYFN(Tuple_GetItem, "PyTuple_GetItem");
+    PYFN(Float_FromDouble, "PyFloat_FromDouble");
+    PYFN(Float_AsDouble, "PyFloat_AsDouble");
+    PYFN(Long_FromLong, "PyLong_FromLong");
+    PYFN(Long_FromUnsignedLong, "PyLong_FromUnsignedLong");
+    PYFN(Long_AsLong, "PyLong_AsLong");
+    PYFN(Err_Occurred, "PyErr_Occurred");
+    PYFN(Err_Clear, "PyErr_Clear");
+    PYFN(Err_Fetch, "PyErr_Fetch");
+    PYFN(Unicode_AsUTF8AndSize, "PyUnicode_AsUTF8AndSize");
+    PYFN(List_Size, "PyList_Size");
+    PYFN(List_GetItem, "PyList_GetItem");
+    PYFN(List_SetSlice, "PyList_SetSlice");
+    PYFN(IncRef, "Py_IncRef");
+    PYFN(DecRef, "Py_DecRef");
+    PYFN(Thread_get_thread_ident, "PyThread_get_thread_ident");
+    PYFN(None, "_Py_NoneStruct");
+#undef PYFN
+    g_py_api = 1;
+    return 1;
+}
+
+static void fast_decref(PyObj *o)
+{
+    if (o != NULL)
+        P.DecRef(o);
+}
+
+static const char *fast_utf8(PyObj *o)
+{
+    shim_ssize_t n;
+    const char *t = o != NULL ? P.Unicode_AsUTF8AndSize(o, &n) : NULL;
+    if (t == NULL)
+        P.Err_Clear();
+    return t;
+}
+
+/* this thread's entry of the registry (fast.py): a new reference or NULL */
+static PyObj *fast_pending(int take)
+{
+    PyObj *modules = P.Sys_GetObject("modules"); /* borrowed */
+    PyObj *registry, *pending, *key, *ref = NULL;
+    if (modules == NULL)
+        return NULL;
+    registry = P.Dict_GetItemString(modules, FAST_REGISTRY); /* borrowed */
+    if (registry == NULL)
+        return NULL;
+    pending = P.Object_GetAttrString(registry, "pending");
+    key = P.Long_FromUnsignedLong(P.Thread_get_thread_ident());
+    if (pending != NULL && key != NULL) {
+        ref = P.Dict_GetItem(pending, key); /* borrowed, no exception when absent */
+        if (ref != NULL) {
+            P.IncRef(ref);
+            if (P.Dict_DelItem(pending, key) != 0)
+                P.Err_Clear();
+        }
+    }
+    fast_decref(key);
+    fast_decref(pending);
+    P.Err_Clear();
+    if (ref != NULL && take) {
+        PyObj *port = P.Object_CallObject(ref, NULL); /* the weakref's target or None */
+        P.DecRef(ref);
+        if (port == NULL)
+            P.Err_Clear();
+        return port;
+    }
+    fast_decref(ref);
+    return NULL;
+}
+
+/* before the inner fmi2Instantiate / fmi2Reset: no stale entry of this thread */
+static void fast_forget(void)
+{
+    int g;
+    lock_global();
+    if (!fast_api()) {
+        unlock_global();
+        return;
+    }
+    unlock_global();
+    g = P.GILState_Ensure();
+    (void)fast_pending(0);
+    P.GILState_Release(g);
+}
+
+/* after the inner fmi2Instantiate / fmi2Reset: the Port its slave announced */
+static void fast_take(ShimInstance *s)
+{
+    PyObj *port, *protocol, *name;
+    const char *text;
+    int g, ok = 0;
+    lock_global();
+    ok = fast_api();
+    unlock_global();
+    /* NFAD_FMU_NO_FAST_PATH=1: pythonfmu's path for every call (benchmarks, diagnosis) */
+    if (!ok || (getenv("NFAD_FMU_NO_FAST_PATH") != NULL && getenv("NFAD_FMU_NO_FAST_PATH")[0] != '\0'))
+        return;
+    g = P.GILState_Ensure();
+    port = fast_pending(1);
+    ok = 0;
+    if (port != NULL && port != P.None) {
+        protocol = P.Object_GetAttrString(port, "protocol");
+        name = P.Object_GetAttrString(port, "instance_name");
+        text = fast_utf8(name);
+        if (protocol != NULL && P.Long_AsLong(protocol) == FAST_PROTOCOL && text != NULL &&
+            s->name != NULL && strcmp(text, s->name) == 0) {
+            s->fast.queue = P.Object_GetAttrString(port, "log_queue");
+            s->fast.step = P.Object_GetAttrString(port, "step");
+            ok = s->fast.queue != NULL && s->fast.step != NULL;
+        }
+        fast_decref(protocol);
+        fast_decref(name);
+        P.Err_Clear();
+    }
+    if (ok) {
+        s->fast.port = port;
+        s->fast.on = 1;
+    } else {
+        fast_decref(s->fast.queue);
+        fast_decref(s->fast.step);
+        s->fast.queue = s->fast.step = NULL;
+        fast_decref(port);
+    }
+    P.GILState_Release(g);
+}
+
+/* drop every Python reference of the fast path (before free and reset) */
+static void fast_release(ShimInstance *s)
+{
+    int g, k, i;
+    if (s->fast.port == NULL && !s->fast.on)
+        return;
+    g = P.GILState_Ensure();
+    for (k = 0; k < FAST_KINDS; k++)
+        for (i = 0; i < FAST_SLOTS; i++) {
+            fast_decref(s->fast.slots[k][i].fn);
+            free(s->fast.slots[k][i].vr);
+        }
+    fast_decref(s->fast.step);
+    fast_decref(s->fast.queue);
+    fast_decref(s->fast.port);
+    P.GILState_Release(g);
+    memset(&s->fast, 0, sizeof s->fast);
+}
+
+/* messages the slave queued during the call, as pythonfmu passes them on */
+static void fast_drain(ShimInstance *s)
+{
+    shim_ssize_t n = P.List_Size(s->fast.queue), i;
+    if (n <= 0) {
+        if (n < 0)
+            P.Err_Clear();
+        return;
+    }
+    for (i = 0; i < n; i++) {
+        PyObj *msg = P.List_GetItem(s->fast.queue, i); /* borrowed */
+        PyObj *status = msg ? P.Object_GetAttrString(msg, "status") : NULL;
+        PyObj *category = msg ? P.Object_GetAttrString(msg, "category") : NULL;
+        PyObj *text = msg ? P.Object_GetAttrString(msg, "msg") : NULL;
+        long st = status ? P.Long_AsLong(status) : (long)fmi2Error;
+        const char *cat = fast_utf8(category), *message = fast_utf8(text);
+        if (st < 0 || st > (long)fmi2Pending)
+            st = fmi2Error;
+        P.Err_Clear();
+        shim_logger(s, s->name, (fmi2Status)st, cat ? cat : "", message ? message : "");
+        fast_decref(status);
+        fast_decref(category);
+        fast_decref(text);
+    }
+    if (P.List_SetSlice(s->fast.queue, 0, n, NULL) != 0)
+        P.Err_Clear();
+}
+
+/* an exception from a writer or do_step: logged as fmi2Error, fast path off */
+static fmi2Status fast_raised(ShimInstance *s, const char *fn)
+{
+    PyObj *type = NULL, *value = NULL, *tb = NULL, *text;
+    const char *message;
+    P.Err_Fetch(&type, &value, &tb);
+    text = value != NULL ? P.Object_Str(value) : NULL;
+    message = fast_utf8(text);
+    P.Err_Clear();
+    shim_log(s, fmi2Error, "%s: the Python slave raised %s; the call failed (the instance stays "
+             "usable)", fn, message ? message : "an exception");
+    fast_decref(text);
+    fast_decref(type);
+    fast_decref(value);
+    fast_decref(tb);
+    s->fast.on = 0; /* the references stay until free/reset */
+    return fmi2Error;
+}
+
+static const char *const FAST_KIND_NAME[FAST_KINDS] = {"real", "integer", "real", "integer"};
+
+/* the prepared callable for (kind, vr[]): borrowed; Py_None (also when it
+ * cannot be prepared) means pythonfmu's path */
+static PyObj *fast_lookup(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr)
+{
+    FastSlot *slot = s->fast.slots[kind];
+    PyObj *refs, *method, *args, *fn = NULL;
+    size_t i;
+    int k;
+    for (k = 0; k < FAST_SLOTS; k++)
+        if (slot[k].fn != NULL && slot[k].nvr == nvr &&
+            memcmp(slot[k].vr, vr, nvr * sizeof *vr) == 0)
+            return slot[k].fn;
+    refs = P.Tuple_New((shim_ssize_t)nvr);
+    for (i = 0; refs != NULL && i < nvr; i++)
+        P.Tuple_SetItem(refs, (shim_ssize_t)i, P.Long_FromUnsignedLong(vr[i]));
+    method = P.Object_GetAttrString(s->fast.port, kind < FAST_SET_REAL ? "reader" : "writer");
+    args = P.Tuple_New(2);
+    if (refs != NULL && method != NULL && args != NULL) {
+        P.Tuple_SetItem(args, 0, P.Unicode_FromString(FAST_KIND_NAME[kind]));
+        P.Tuple_SetItem(args, 1, refs); /* steals */
+        refs = NULL;
+        fn = P.Object_CallObject(method, args);
+    }
+    fast_decref(refs);
+    fast_decref(args);
+    fast_decref(method);
+    if (fn == NULL) {
+        P.Err_Clear();
+        P.IncRef(P.None);
+        fn = P.None;
+    }
+    /* round robin over the slots; a host rarely uses more than a few sets */
+    k = s->fast.next[kind];
+    s->fast.next[kind] = (k + 1) % FAST_SLOTS;
+    fast_decref(slot[k].fn);
+    free(slot[k].vr);
+    slot[k].vr = (fmi2ValueReference *)malloc(nvr * sizeof *vr);
+    if (slot[k].vr == NULL) {
+        slot[k].fn = NULL;
+        slot[k].nvr = 0;
+        P.DecRef(fn);
+        return P.None;
+    }
+    memcpy(slot[k].vr, vr, nvr * sizeof *vr);
+    slot[k].nvr = nvr;
+    slot[k].fn = fn;
+    return fn;
+}
+
+/* fmi2GetReal / fmi2GetInteger: 1 if answered (*status set), 0 for pythonfmu's path */
+static int fast_get(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr,
+                    void *value, fmi2Status *status)
+{
+    PyObj *fn, *r;
+    size_t i;
+    int g, ok = 1;
+    if (!s->fast.on || nvr == 0)
+        return 0;
+    g = P.GILState_Ensure();
+    fn = fast_lookup(s, kind, vr, nvr);
+    r = fn != P.None ? P.Object_CallObject(fn, NULL) : NULL;
+    if (r == NULL || r == P.None) {
+        ok = 0;
+    } else {
+        for (i = 0; ok && i < nvr; i++) {
+            PyObj *item = nvr == 1 ? r : P.Tuple_GetItem(r, (shim_ssize_t)i); /* borrowed */
+            if (item == NULL) {
+                ok = 0;
+            } else if (kind == FAST_GET_REAL) {
+                double x = P.Float_AsDouble(item);
+                if (x == -1.0 && P.Err_Occurred() != NULL)
+                    ok = 0;
+                else
+                    ((fmi2Real *)value)[i] = x;
+            } else {
+                long x = P.Long_AsLong(item);
+                if ((x == -1 && P.Err_Occurred() != NULL) || x < INT32_MIN || x > INT32_MAX)
+                    ok = 0;
+                else
+                    ((fmi2Integer *)value)[i] = (fmi2Integer)x;
+            }
+        }
+    }
+    fast_decref(r);
+    if (!ok) /* a reader changes nothing: pythonfmu's path answers (and logs) */
+        P.Err_Clear();
+    else
+        fast_drain(s);
+    P.GILState_Release(g);
+    if (ok)
+        *status = fmi2OK;
+    return ok;
+}
+
+/* fmi2SetReal / fmi2SetInteger: 1 if answered (*status set), 0 for pythonfmu's path */
+static int fast_set(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr,
+                    const void *value, fmi2Status *status, const char *name)
+{
+    PyObj *fn, *values, *args, *r = NULL;
+    size_t i;
+    int g, answered = 0;
+    if (!s->fast.on || nvr == 0)
+        return 0;
+    g = P.GILState_Ensure();
+    fn = fast_lookup(s, kind, vr, nvr);
+    if (fn != P.None) {
+        values = P.Tuple_New((shim_ssize_t)nvr);
+        for (i = 0; values != NULL && i < nvr; i++)
+            P.Tuple_SetItem(values, (shim_ssize_t)i,
+                            kind == FAST_SET_REAL ? P.Float_FromDouble(((const fmi2Real *)value)[i])
+                                                  : P.Long_FromLong(((const fmi2Integer *)value)[i]));
+        args = P.Tuple_New(1);
+        if (values != NULL && args != NULL) {
+            P.Tuple_SetItem(args, 0, values); /* steals */
+            values = NULL;
+            r = P.Object_CallObject(fn, args);
+            if (r == NULL) {
+                *status = fast_raised(s, name);
+                answered = 1;
+            } else {
+                answered = P.Object_IsTrue(r) == 1; /* False: nothing changed */
+                if (answered)
+                    *status = fmi2OK;
+            }
+        }
+        fast_decref(values);
+        fast_decref(args);
+        fast_decref(r);
+        P.Err_Clear();
+        if (answered)
+            fast_drain(s);
+    }
+    P.GILState_Release(g);
+    return answered;
+}
+
+/* fmi2DoStep: 1 if answered (*status set) */
+static int fast_step(ShimInstance *s, double t, double h, fmi2Status *status)
+{
+    PyObj *args, *r = NULL;
+    int g, answered = 0;
+    if (!s->fast.on)
+        return 0;
+    g = P.GILState_Ensure();
+    args = P.Tuple_New(2);
+    if (args != NULL) {
+        P.Tuple_SetItem(args, 0, P.Float_FromDouble(t));
+        P.Tuple_SetItem(args, 1, P.Float_FromDouble(h));
+        r = P.Object_CallObject(s->fast.step, args);
+        answered = 1;
+        if (r == NULL) {
+            *status = fast_raised(s, "fmi2DoStep");
+        } else {
+            /* as pythonfmu: do_step's False is fmi2Discard */
+            *status = P.Object_IsTrue(r) == 1 ? fmi2OK : fmi2Discard;
+            s->fast.stepped = 1;
+            s->fast.last_ok_end = *status == fmi2OK ? t + h : t;
+        }
+        fast_decref(r);
+        fast_decref(args);
+        P.Err_Clear();
+        fast_drain(s);
+    }
+    P.GILState_Release(g);
+    return answered;
+}
+#else
+static void fast_forget(void) {}
+static void fast_take(ShimInstance *s) { (void)s; }
+static void fast_release(ShimInstance *s) { (void)s; }
+#endif /* SHIM_FAST */
+
 /* ------------------------------------------------------------------------- */
 /* Exported FMI 2.0 co-simulation API                                        */
 /* ------------------------------------------------------------------------- */
@@ -1345,8 +1824,11 @@ SHIM_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuT
     s->own.stepFinished = NULL;
     s->own.componentEnvironment = s; /* the shim logger finds the instance */
 
+    fast_forget();
     s->inner = g_inner.Instantiate(instanceName, fmuType, fmuGUID, resources, &s->own, visible,
                                    fmi2True);
+    if (s->inner != NULL)
+        fast_take(s);
     if (s->inner == NULL) {
         failure = s->worst >= fmi2Error ? s->worst : fmi2Error;
         shim_log(s, failure, "fmi2Instantiate: the Python slave could not be instantiated; "
@@ -1378,6 +1860,7 @@ SHIM_EXPORT void fmi2FreeInstance(fmi2Component c)
         return;
     }
     s->worst = fmi2OK;
+    fast_release(s); /* before pythonfmu drops the slave */
     for (i = 0; i < s->n_states; i++) /* states the host did not free */
         g_inner.FreeFMUstate(s->inner, &s->states[i]);
     free(s->states);
@@ -1424,7 +1907,20 @@ SHIM_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 
 SHIM_EXPORT fmi2Status fmi2Terminate(fmi2Component c) { FORWARD0(Terminate, c); }
 
-SHIM_EXPORT fmi2Status fmi2Reset(fmi2Component c) { FORWARD0(Reset, c); }
+/* pythonfmu re-creates the slave object: the fast path takes the new one */
+SHIM_EXPORT fmi2Status fmi2Reset(fmi2Component c)
+{
+    ShimInstance *s = begin_call(c, "fmi2Reset");
+    fmi2Status st;
+    if (s == NULL)
+        return fmi2Error;
+    fast_release(s);
+    fast_forget();
+    st = end_call(s, g_inner.Reset(s->inner), "fmi2Reset");
+    if (!s->dead)
+        fast_take(s);
+    return st;
+}
 
 #define GETTER(fn, type)                                                                 \
     SHIM_EXPORT fmi2Status fmi2##fn(fmi2Component c, const fmi2ValueReference vr[],     \
@@ -1437,12 +1933,34 @@ SHIM_EXPORT fmi2Status fmi2Reset(fmi2Component c) { FORWARD0(Reset, c); }
         return end_call(s, g_inner.fn(s->inner, vr, nvr, value), "fmi2" #fn);           \
     }
 
+#ifdef SHIM_FAST
+/* the hot accessors try the fast path first (see "Fast path") */
+#define FAST_ACCESSOR(fn, type, try_fast)                                                \
+    SHIM_EXPORT fmi2Status fmi2##fn(fmi2Component c, const fmi2ValueReference vr[],     \
+                                    size_t nvr, type value[])                           \
+    {                                                                                    \
+        ShimInstance *s = begin_call(c, "fmi2" #fn);                                     \
+        fmi2Status st;                                                                   \
+        if (s == NULL)                                                                   \
+            return fmi2Error;                                                            \
+        CHECK_ARRAYS(s, "fmi2" #fn, vr, nvr, value);                                     \
+        if (try_fast)                                                                    \
+            return end_call(s, st, "fmi2" #fn);                                          \
+        return end_call(s, g_inner.fn(s->inner, vr, nvr, value), "fmi2" #fn);           \
+    }
+FAST_ACCESSOR(GetReal, fmi2Real, fast_get(s, FAST_GET_REAL, vr, nvr, value, &st))
+FAST_ACCESSOR(GetInteger, fmi2Integer, fast_get(s, FAST_GET_INTEGER, vr, nvr, value, &st))
+FAST_ACCESSOR(SetReal, const fmi2Real, fast_set(s, FAST_SET_REAL, vr, nvr, value, &st, "fmi2SetReal"))
+FAST_ACCESSOR(SetInteger, const fmi2Integer,
+              fast_set(s, FAST_SET_INTEGER, vr, nvr, value, &st, "fmi2SetInteger"))
+#else
 GETTER(GetReal, fmi2Real)
 GETTER(GetInteger, fmi2Integer)
-GETTER(GetBoolean, fmi2Boolean)
-GETTER(GetString, fmi2String)
 GETTER(SetReal, const fmi2Real)
 GETTER(SetInteger, const fmi2Integer)
+#endif
+GETTER(GetBoolean, fmi2Boolean)
+GETTER(GetString, fmi2String)
 GETTER(SetBoolean, const fmi2Boolean)
 
 SHIM_EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[],
@@ -1699,11 +2217,27 @@ SHIM_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunication
                                   fmi2Real communicationStepSize,
                                   fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
+#ifdef SHIM_FAST
+    ShimInstance *s = begin_call(c, "fmi2DoStep");
+    fmi2Status st;
+    if (s == NULL)
+        return fmi2Error;
+    if (fast_step(s, currentCommunicationPoint, communicationStepSize, &st))
+        return end_call(s, st, "fmi2DoStep");
+    return end_call(s, g_inner.DoStep(s->inner, currentCommunicationPoint, communicationStepSize,
+                                      noSetFMUStatePriorToCurrentPoint), "fmi2DoStep");
+#else
     FORWARD(DoStep, c, currentCommunicationPoint, communicationStepSize,
             noSetFMUStatePriorToCurrentPoint);
+#endif
 }
 
 SHIM_EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { FORWARD0(CancelStep, c); }
+
+enum { INQUIRY_GetStatus, INQUIRY_GetRealStatus, INQUIRY_GetIntegerStatus,
+       INQUIRY_GetBooleanStatus, INQUIRY_GetStringStatus };
+static fmi2Status fast_status(ShimInstance *s, int inquiry, fmi2StatusKind k, void *value,
+                              fmi2Status st);
 
 #define STATUS_GETTER(fn, type)                                                          \
     SHIM_EXPORT fmi2Status fmi2##fn(fmi2Component c, const fmi2StatusKind k, type *value) \
@@ -1715,8 +2249,31 @@ SHIM_EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { FORWARD0(CancelStep, c)
             shim_log(s, fmi2Error, "fmi2" #fn ": value is a NULL pointer");              \
             return fmi2Error;                                                            \
         }                                                                                \
-        return end_call(s, g_inner.fn(s->inner, k, value), "fmi2" #fn);                  \
+        return fast_status(s, INQUIRY_##fn, k, value,                                    \
+                           end_call(s, g_inner.fn(s->inner, k, value), "fmi2" #fn));     \
     }
+
+/* After fast fmi2DoStep calls pythonfmu's C++ layer never saw a step: the two
+ * inquiries it answers from its own record of the steps are answered here, from
+ * the fast steps.  fmi2LastSuccessfulTime: the end of the last step that
+ * succeeded (the start of a discarded one); fmi2Terminated: false (a discarded
+ * step is not a request to end the simulation; pythonfmu latched it to true for
+ * the instance's life, fmi2Reset included). */
+static fmi2Status fast_status(ShimInstance *s, int inquiry, fmi2StatusKind k, void *value,
+                              fmi2Status st)
+{
+#ifdef SHIM_FAST
+    if (st <= fmi2Warning && s->fast.stepped && value != NULL) {
+        if (inquiry == INQUIRY_GetRealStatus && k == fmi2LastSuccessfulTime)
+            *(fmi2Real *)value = s->fast.last_ok_end;
+        else if (inquiry == INQUIRY_GetBooleanStatus && k == fmi2Terminated)
+            *(fmi2Boolean *)value = fmi2False;
+    }
+#else
+    (void)s; (void)inquiry; (void)k; (void)value;
+#endif
+    return st;
+}
 
 STATUS_GETTER(GetStatus, fmi2Status)
 STATUS_GETTER(GetRealStatus, fmi2Real)

@@ -35,7 +35,7 @@ from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2
 from pythonfmu.enums import Fmi2Status
 
 from ..models.errors import ParameterError
-from . import fault, model_description, states
+from . import fast, fault, model_description, states
 from .variables import normalise
 
 _TYPES = {"real": Real, "integer": Integer, "string": String, "boolean": Boolean}
@@ -118,6 +118,7 @@ class _SlaveMethods:
         self._by_vr = {kind: {var.value_reference: self._spec_by_name[var.name]
                               for var in self.vars.values() if isinstance(var, _TYPES[kind])}
                        for kind in _TYPES}
+        fast.announce(self)  # the status shim's fast path (fast.py)
 
     # ------------------------------------------------------------------ variables
     def _variable(self, spec):
@@ -327,13 +328,20 @@ class _SlaveMethods:
                 self.log_error(f"{self.instance_name}: set{kind.capitalize()}: {spec.name} is an output "
                                f"or a calculated parameter and cannot be set")
                 continue
-            try:
-                self._set(spec, value)
-            except ParameterError as error:
-                self.log_error(f"{self.instance_name}: set{kind.capitalize()} {spec.name}: {error}")
-            except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
-                self.log_error(f"{self.instance_name}: set{kind.capitalize()} {spec.name} failed:\n"
-                               f"{traceback.format_exc()}")
+            self._put_one(kind, spec, value)
+        self._after_put(kind)
+
+    # _put_one and _after_put are also the status shim's fast path (fast.py)
+    def _put_one(self, kind, spec, value) -> None:
+        try:
+            self._set(spec, value)
+        except ParameterError as error:
+            self.log_error(f"{self.instance_name}: set{kind.capitalize()} {spec.name}: {error}")
+        except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            self.log_error(f"{self.instance_name}: set{kind.capitalize()} {spec.name} failed:\n"
+                           f"{traceback.format_exc()}")
+
+    def _after_put(self, kind) -> None:
         if self._inputs_changed and self._phase == states.STEP_COMPLETE and hasattr(self.model, "refresh_outputs"):
             self._guarded("refresh outputs after set" + kind.capitalize(), self.model.refresh_outputs)
         self._inputs_changed = False

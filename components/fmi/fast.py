@@ -1,0 +1,117 @@
+"""The Python side of the status shim's fast path (fmi_shim/status_shim.c, "Fast path").
+
+pythonfmu 0.7.0's C++ layer costs about 4.7 us per FMI call (issue 13: it builds a
+Python list of the value references, looks the slave's method up by name, builds a list
+of the results and walks the log queue). For fmi2GetReal/GetInteger/SetReal/SetInteger
+and fmi2DoStep the shim calls the prepared callables below directly through the CPython
+C API instead, with the host's arrays converted to and from tuples in C. pythonfmu still
+builds, instantiates, resets, frees and serves every other call.
+
+Every rule of the glue holds on the fast path because the fast path goes through it:
+
+* the FMI state machine: each callable checks ``states.ALLOWED`` for its call; in any
+  state where the glue would do more than read or write (refuse and log, compute the
+  initial outputs, set a fixed parameter) the callable returns None / False and the shim
+  calls pythonfmu's path, i.e. the glue method itself (``_get`` / ``_put``);
+* values are set by the glue's own ``_put_one`` and ``_after_put`` (the body of ``_put``:
+  coercion, range, fixed, validation, logging of a refusal, refreshed outputs);
+* fmi2DoStep calls the slave's ``do_step`` (the glue's: state, stop time, fault
+  injection, warnings, no exception leaves it);
+* log messages: the shim drains the slave's ``log_queue`` after each fast call exactly as
+  pythonfmu does and passes them to its logger (status mapping included).
+
+How the shim finds a slave: ``announce`` (called by the glue's ``attach``, i.e. inside
+pythonfmu's fmi2Instantiate / fmi2Reset) leaves a weak reference to the slave's Port in a
+registry keyed by the thread; right after the inner fmi2Instantiate / fmi2Reset returns,
+the shim (same thread, GIL held) takes it. The registry lives in ``sys.modules`` under
+one fixed name because every FMU bundles ``components`` under its own name
+(fmi-pitfalls item 1); it holds plain data only (thread id -> weakref), no code.
+"""
+from __future__ import annotations
+
+import operator
+import sys
+import threading
+import types
+import weakref
+
+from . import states
+
+PROTOCOL = 1  # what the shim checks (port.protocol) before it uses a port
+REGISTRY = "_nfad_fmi_fastpath"
+
+
+def _pending() -> dict:
+    module = sys.modules.get(REGISTRY)
+    if module is None:
+        module = types.ModuleType(REGISTRY, "thread id -> weakref to the Port of the slave that "
+                                            "thread instantiated last (components/fmi/fast.py)")
+        module.pending = {}
+        sys.modules[REGISTRY] = module
+    return module.pending
+
+
+def announce(slave) -> None:
+    """Called from the glue's ``attach``: make the slave's Port findable by the shim."""
+    port = Port(slave)
+    slave._fast_port = port  # the shim holds its own reference once it has taken it
+    _pending()[threading.get_ident()] = weakref.ref(port)
+
+
+_SETTABLE = ("parameter", "input")
+
+
+class Port:
+    """What the shim calls for one slave instance (attributes read once, at take time)."""
+
+    protocol = PROTOCOL
+
+    def __init__(self, slave):
+        self.slave = slave
+        self.instance_name = slave.instance_name
+        self.log_queue = slave.log_queue  # pythonfmu's list of LogMsg (status, category, msg)
+        self.step = slave.do_step  # the slave's do_step: the glue's, with all its checks
+
+    def reader(self, kind: str, vrs: tuple):
+        """A callable returning the values of ``vrs`` (a tuple, or the value itself for
+        one reference), or None where the glue's ``_get`` must answer (a state that
+        refuses or must first compute the initial outputs). None if a reference is not a
+        ``kind`` variable (the glue then logs the error)."""
+        slave = self.slave
+        specs = slave._by_vr.get(kind)
+        if not vrs or specs is None or any(vr not in specs for vr in vrs):
+            return None
+        get = operator.attrgetter(*(specs[vr].name for vr in vrs))
+        allowed = states.ALLOWED["fmi2Get" + kind.capitalize()]
+        initialization = states.INITIALIZATION
+
+        def read():
+            phase = slave._phase
+            if phase in allowed and (phase != initialization or slave._initial_outputs):
+                return get(slave.model)
+            return None
+        return read
+
+    def writer(self, kind: str, vrs: tuple):
+        """A callable applying values to ``vrs`` through the glue's ``_put_one``; it returns
+        False, having changed nothing, outside stepComplete (the glue's ``_put`` then
+        answers: refusals, fixed parameters, initial outputs). None if a reference is
+        not a settable ``kind`` variable (the glue then logs the error)."""
+        slave = self.slave
+        specs = slave._by_vr.get(kind)
+        if not vrs or specs is None:
+            return None
+        chosen = tuple(specs.get(vr) for vr in vrs)
+        if any(spec is None or spec.kind not in _SETTABLE for spec in chosen):
+            return None
+        step_complete = states.STEP_COMPLETE
+        put_one, after_put = slave._put_one, slave._after_put
+
+        def write(values):
+            if slave._phase != step_complete:
+                return False
+            for spec, value in zip(chosen, values):
+                put_one(kind, spec, value)
+            after_put(kind)
+            return True
+        return write
