@@ -30,7 +30,7 @@ static void logger(void *env, const char *name, fmi2Status status, const char *c
 static double now(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts); /* CPU time: the machine may be shared */
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 

@@ -19,6 +19,7 @@ A benchmark, not a test: figures depend on the machine. Usage:
 from __future__ import annotations
 
 import argparse
+import math
 import platform
 import sys
 import tempfile
@@ -84,10 +85,155 @@ def _round_trip(sim, n: int = 5000) -> float:
     return (time.perf_counter() - start) / n
 
 
+# --------------------------------------------------------------------------- per-call cost
+CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2DoStep")
+# run in the FMU's interpreter after initialization: the models' advance and
+# refresh_outputs become no-ops, so that a call measures the FMI path (host, shim, glue),
+# not the model (whose cost is the "model compute" line above)
+NO_MODEL = """
+import sys
+for _m in list(sys.modules.values()):
+    if getattr(_m, "__name__", "").startswith("nfad_") and ".models." in _m.__name__:
+        for _c in list(vars(_m).values()):
+            if isinstance(_c, type) and hasattr(_c, "VARIABLES"):
+                _c.advance = lambda self, t, h: None
+                _c.refresh_outputs = lambda self: None
+"""
+
+
+def _ship(fmus: Path):
+    """The ShipPlant FMU extracted, its GUID and the value references the calls use:
+    heading (GetReal), rudder_order (SetReal), rudder_hold_samples (GetInteger)."""
+    import fmpy
+    md = fmpy.read_model_description(str(fmus / "ShipPlant.fmu"))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    where = Path(tempfile.mkdtemp(prefix="step_cost_"))
+    fmpy.extract(str(fmus / "ShipPlant.fmu"), str(where))
+    return where, md.guid, (vr["heading"], vr["rudder_order"], vr["rudder_hold_samples"])
+
+
+def _fast_env(fast: bool):
+    """The shim reads NFAD_FMU_NO_FAST_PATH at fmi2Instantiate."""
+    import os
+    if fast:
+        os.environ.pop("NFAD_FMU_NO_FAST_PATH", None)
+    else:
+        os.environ["NFAD_FMU_NO_FAST_PATH"] = "1"
+
+
+def per_call_fmpy(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
+    """ns per call (least batch mean) of the raw fmpy/ctypes functions with preallocated
+    arrays, one value each, on ShipPlant in stepComplete."""
+    import ctypes
+    import shutil
+
+    from fmpy.fmi2 import FMU2Slave
+    where, guid, (get_vr, set_vr, int_vr) = _ship(fmus)
+    _fast_env(fast)
+    slave = FMU2Slave(guid=guid, unzipDirectory=str(where), modelIdentifier="ShipPlant", instanceName="calls")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    exec(NO_MODEL, {})
+    c, f = slave.component, slave._functions
+    one_r, one_i = (ctypes.c_double * 1)(), (ctypes.c_int * 1)()
+    vrs = [(ctypes.c_uint * 1)(v) for v in (get_vr, set_vr, int_vr)]
+    t = [0.0]
+
+    def step():
+        t[0] += 0.1
+        return f["fmi2DoStep"](c, t[0] - 0.1, 0.1, 1)
+    calls = {"fmi2GetReal": lambda: f["fmi2GetReal"](c, vrs[0], 1, one_r),
+             "fmi2SetReal": lambda: f["fmi2SetReal"](c, vrs[1], 1, one_r),
+             "fmi2GetInteger": lambda: f["fmi2GetInteger"](c, vrs[2], 1, one_i),
+             "fmi2DoStep": step}
+    out = {}
+    for name in CALLS:
+        call, best = calls[name], math.inf
+        for _ in range(repeats):
+            start = time.thread_time()
+            for _ in range(n):
+                if call() > 1:
+                    raise RuntimeError(f"{name} failed in fmpy")
+            best = min(best, (time.thread_time() - start) / n)
+        out[name] = best * 1e9
+    # the lambda's own cost is part of any Python host's loop; measured for reference
+    noop, best = (lambda: 0), math.inf
+    for _ in range(repeats):
+        start = time.thread_time()
+        for _ in range(n):
+            noop()
+        best = min(best, (time.thread_time() - start) / n)
+    out["python loop + lambda"] = best * 1e9
+    slave.terminate()
+    slave.freeInstance()
+    shutil.rmtree(where, ignore_errors=True)
+    _fast_env(True)
+    return out
+
+
+def per_call_chost(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
+    """ns per call (least batch mean) in benchmarks/chost_calls.c, a plain C host."""
+    import os
+    import shutil
+    import subprocess
+    where, guid, vrs = _ship(fmus)
+    exe = where / "chost_calls"
+    subprocess.run(["gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
+                    str(ROOT / "benchmarks" / "chost_calls.c"), "-ldl"], check=True)
+    env = dict(os.environ)
+    env.pop("NFAD_FMU_NO_FAST_PATH", None)
+    if not fast:
+        env["NFAD_FMU_NO_FAST_PATH"] = "1"
+    run = subprocess.run([str(exe), str(where), "ShipPlant", guid, str(n), str(repeats), *map(str, vrs), NO_MODEL],
+                         capture_output=True, text=True, env=env, timeout=600)
+    shutil.rmtree(where, ignore_errors=True)
+    if run.returncode != 0:
+        raise RuntimeError(f"chost_calls failed ({run.returncode}): {run.stderr}")
+    return {line.split()[0]: min(map(float, line.split()[1:])) for line in run.stdout.splitlines()}
+
+
+def per_step_ecos(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
+    """us per ecos step of ShipPlant alone (its fmi2DoStep and the reads ecos makes each
+    step), least batch mean."""
+    import ecospy
+    _fast_env(fast)
+    structure = ecospy.EcosSimulationStructure()
+    structure.add_model("ship", fmus / "ShipPlant.fmu", 0.1)
+    sim = ecospy.EcosSimulation(structure=structure, step_size=0.1)
+    try:
+        sim.init()
+        exec(NO_MODEL, {})
+        sim.step(n // 10)
+        best = math.inf
+        for _ in range(repeats):
+            start = time.thread_time()
+            sim.step(n)
+            best = min(best, (time.thread_time() - start) / n)
+    finally:
+        sim.terminate()
+        sim.free()
+        _fast_env(True)
+    return {"ecos step (1 FMU)": best * 1e9}
+
+
+def per_call_report(fmus: Path, n: int = 2000, repeats: int = 15) -> None:
+    print(f"  per call, ShipPlant, the model's advance/refresh_outputs made no-ops; CPU time of the "
+          f"calling thread (other processes' load excluded), least mean of {repeats} batches of {n}; "
+          f"fast path | pythonfmu's path (NFAD_FMU_NO_FAST_PATH=1):")
+    for host, measure in (("fmpy (ctypes)", per_call_fmpy), ("C host", per_call_chost),
+                          ("ecos (ecospy)", per_step_ecos)):
+        fast, slow = measure(fmus, True, n, repeats), measure(fmus, False, n, repeats)
+        print("    " + host + ": " + "; ".join(f"{name} {fast[name] / 1e3:.2f} | {slow[name] / 1e3:.2f} us"
+                                              for name in fast))
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--stop", type=float, default=1000.0)
     parser.add_argument("--fmus", type=Path, default=ROOT / "fmus")
+    parser.add_argument("--no-calls", action="store_true", help="skip the per-call costs per host")
     args = parser.parse_args(argv)
     from cosim.core import instance, scenario, simulation
 
@@ -106,9 +252,9 @@ def main(argv=None) -> int:
         coupling.refresh = _timed("fmi calls", coupling.refresh)
         coupling.transfer = _timed("fmi calls", coupling.transfer)
         sim._record = _timed("logging", sim._record)
-        start = time.perf_counter()
+        start = time.thread_time()
         sim.run()
-        total = time.perf_counter() - start
+        total = time.thread_time() - start
     steps = sc.ticks
     model = TOTALS["model compute"]
     fmi = TOTALS["fmi calls"] - model
@@ -128,6 +274,8 @@ def main(argv=None) -> int:
           f"{fmi / steps / calls * 1e6:.1f} us each on average without the model")
     print(f"  least cost of one FMI call into a pythonfmu FMU (fmi2GetReal of one value, raw C "
           f"call): {round_trip * 1e6:.1f} us")
+    if not args.no_calls:
+        per_call_report(args.fmus.resolve())
     return 0
 
 

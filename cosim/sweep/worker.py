@@ -4,8 +4,14 @@ from __future__ import annotations
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-# imported once per worker process when it starts (or restarts), not by its first case
+# imported once per worker process when it starts (or restarts), not by its first case:
+# the master's modules, and what the FMUs' Python imports at their first instantiation
+# (components/models: numpy, scipy.linalg, scipy.special, skfuzzy; fmpy for the master).
+# Issue 13: without the FMUs' imports each worker's first 300 s case paid them and 2
+# workers gave 1.78x of 1. A module that is missing here is skipped: the FMU then uses
+# its bundled copy (resources/site) and pays the import in its first case as before.
 PRELOAD = ("cosim.core.simulation", "cosim.analysis.evaluate", "cosim.sweep.case")
+WARM = ("fmpy", "fmpy.fmi2", "numpy", "scipy.linalg", "scipy.special", "skfuzzy")
 
 
 class CaseWorker(WorkerPlugin):
@@ -31,3 +37,8 @@ class CaseWorker(WorkerPlugin):
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         for module in PRELOAD:
             importlib.import_module(module)
+        for module in WARM:
+            try:
+                importlib.import_module(module)
+            except ImportError:
+                pass
