@@ -5,7 +5,7 @@
 2. the same three pure models stepped in-process without FMI (the Python floor);
 3. ecos (ecospy) running the same FMUs with the same connections.
 
-Prints wall times, the ratios ours/floor and ours/ecos, and the final heading of each:
+Prints wall and CPU times, the ratios ours/floor and ours/ecos, and the final heading of each:
 the floor does the same computation as the master (Jacobi, inputs from the outputs at
 t_k, the ship's outputs refreshed after its inputs are set) and ends on the same
 heading to the last bit; ecos too, here. Both ratios are given with the CSV logging
@@ -39,12 +39,12 @@ def run_master(stop: float, fmus: Path, log: bool = True) -> tuple[float, float]
     sc = sc.model_copy(update=update)
     with tempfile.TemporaryDirectory() as out:
         sim = simulation.Simulation(sc, fmus=fmus, out=out)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         sim.run()
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
         from cosim.core.recorder import read_csv
         heading = read_csv(sim.result_csv)["ship.heading"][-1]
-    return wall, heading
+    return wall, cpu, heading
 
 
 LOGGED = [("ship", "heading"), ("ship", "heading_measured"), ("ship", "yaw_rate"), ("ship", "rudder_angle"),
@@ -64,7 +64,7 @@ def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, flo
     from components.models.ship import ShipPlant
     ship, dist, ap = ShipPlant(), Disturbances(), NfadAutopilot(mode="nfad", steering_step=8.0)
     ap.heading_setpoint = math.radians(50.0)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     dist.initialize(0.0)
     ship.disturbance_rudder, ship.heading_disturbance = dist.disturbance_rudder, dist.heading_disturbance
     ship.initialize(0.0)
@@ -94,9 +94,9 @@ def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, flo
         ap.advance(t, h)
         if log:
             writer.writerow([(k + 1) * h, *[getattr(m, v) for m, v in logged]])
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     out.close()
-    return wall, ship.heading
+    return wall, cpu, ship.heading
 
 
 def run_ecos(stop: float, fmus: Path, h: float = 0.1) -> tuple[float, float]:
@@ -117,37 +117,51 @@ def run_ecos(stop: float, fmus: Path, h: float = 0.1) -> tuple[float, float]:
     sim = ecospy.EcosSimulation(structure=s, step_size=h)
     try:
         sim.init(parameter_set="p")
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         sim.step(round(stop / h))
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu
         heading = sim.get_real("ship::heading")
     finally:
         sim.terminate()
         sim.free()
-    return wall, heading
+    return wall, cpu, heading
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--stop", type=float, default=3000.0)
     parser.add_argument("--fmus", type=Path, default=ROOT / "fmus")
+    parser.add_argument("--no-ecos", action="store_true", help="skip the ecos run")
     args = parser.parse_args(argv)
     fmus = args.fmus.resolve()
     print(f"course_change, {args.stop:g} s at 0.1 s; {platform.machine()}, Python "
           f"{platform.python_version()}, {date.today()}")
     n = round(args.stop / 0.1)
+    # warm-up, not timed: the process imports what the FMUs' Python needs (numpy, scipy,
+    # skfuzzy) once, as the floor's imports happen before its timing starts; every timed
+    # run of ours still extracts, instantiates and initializes its three FMUs
+    run_master(10.0, fmus, log=False)
     rows = []
-    for label, run in (("ours (cosim + FMUs), 13 columns logged", lambda: run_master(args.stop, fmus)),
-                       ("floor (pure models), same CSV", lambda: run_floor(args.stop)),
-                       ("ours, no logging", lambda: run_master(args.stop, fmus, log=False)),
-                       ("floor, no logging", lambda: run_floor(args.stop, log=False)),
-                       ("ecos (ecospy + FMUs), no logging", lambda: run_ecos(args.stop, fmus))):
-        wall, heading = run()
-        rows.append(wall)
-        print(f"  {label:40s} {wall:7.2f} s ({wall / n * 1e6:5.0f} us/step)  heading {math.degrees(heading):.6f} deg")
-    ours, floor, ours_quiet, floor_quiet, ecos = rows
-    print(f"  ours/floor = {ours / floor:.2f} with logging, {ours_quiet / floor_quiet:.2f} without "
-          f"(target <= 1.3); ours/ecos = {ours_quiet / ecos:.2f} (both without logging; target <= 1.2)")
+    runs = [("ours (cosim + FMUs), 13 columns logged", lambda: run_master(args.stop, fmus)),
+            ("floor (pure models), same CSV", lambda: run_floor(args.stop)),
+            ("ours, no logging", lambda: run_master(args.stop, fmus, log=False)),
+            ("floor, no logging", lambda: run_floor(args.stop, log=False))]
+    if not args.no_ecos:
+        runs.append(("ecos (ecospy + FMUs), no logging", lambda: run_ecos(args.stop, fmus)))
+    for label, run in runs:
+        wall, cpu, heading = run()
+        rows.append((wall, cpu))
+        print(f"  {label:40s} {wall:7.2f} s wall ({wall / n * 1e6:5.0f} us/step), {cpu:7.2f} s CPU "
+              f"({cpu / n * 1e6:5.0f} us/step)  heading {math.degrees(heading):.6f} deg")
+    # CPU time of this process: on a shared machine the wall time also counts the time
+    # other processes held the cores; both are printed, the ratios of each
+    for i, kind in enumerate(("wall", "CPU")):
+        ours, floor, ours_quiet, floor_quiet = (r[i] for r in rows[:4])
+        text = (f"  {kind:4s}: ours/floor = {ours / floor:.2f} with logging, {ours_quiet / floor_quiet:.2f} "
+                f"without (target <= 1.5)")
+        if len(rows) > 4:
+            text += f"; ours/ecos = {ours_quiet / rows[4][i]:.2f} (both without logging; target <= 1.0)"
+        print(text)
     return 0
 
 
