@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Where a co-simulation step's time goes: course_change at 0.1 s, our master and FMUs.
 
-The run is timed in parts (perf_counter around each part, so the total is a little
-slower than benchmarks/course_change.py measures):
+The run is timed in parts (the CPU time of this thread around each part, so that other
+processes' load on a shared machine is left out; the total is a little slower than
+benchmarks/course_change.py measures):
 
 * model compute: the pure models' own methods (advance, refresh_outputs, initialize)
   running inside the FMUs; pythonfmu FMUs run in this interpreter, so their model
@@ -45,11 +46,11 @@ def _timed(part: str, function, nested: bool = False):
                     return function(*args, **kwargs)
                 finally:
                     _depth[0] -= 1
-        start = time.perf_counter()
+        start = time.thread_time()
         try:
             return function(*args, **kwargs)
         finally:
-            TOTALS[part] += time.perf_counter() - start
+            TOTALS[part] += time.thread_time() - start
             COUNTS[part] += 1
             if nested:
                 _depth[0] -= 1
@@ -79,10 +80,10 @@ def _round_trip(sim, n: int = 5000) -> float:
     function = ship.slave._functions["fmi2GetReal"]
     vr, out = (ctypes.c_uint * 1)(sim.system.interfaces["ship"].variable("heading", "ship").value_reference), \
         (ctypes.c_double * 1)()
-    start = time.perf_counter()
+    start = time.thread_time()
     for _ in range(n):
         function(ship.slave.component, vr, 1, out)
-    return (time.perf_counter() - start) / n
+    return (time.thread_time() - start) / n
 
 
 # --------------------------------------------------------------------------- per-call cost
