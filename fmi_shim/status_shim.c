@@ -283,9 +283,9 @@ static char g_load_error[8192];
  * do_step); where the glue must do more than read or write (a refusal, initial
  * outputs, a state other than stepComplete for a set) they return None/False
  * and the call takes pythonfmu's path.  A reader that raises is retried on
- * pythonfmu's path (it changed nothing); a writer or do_step that raises (the
- * glue never lets that happen) gives fmi2Error with the exception logged, and
- * the instance stays alive, on pythonfmu's path from then on.
+ * pythonfmu's path (it changed nothing); a writer or do_step that raises
+ * gives fmi2Fatal as on pythonfmu's path (the glue lets no exception out but
+ * the injected fault_kind = "fatal" raises on purpose): the instance is dead.
  * Only the stable ABI is used, resolved with dlsym once Python is in the
  * process.  Windows: not compiled (no CPython to test it against here). */
 typedef struct ShimPyObject PyObj; /* opaque */
@@ -1568,7 +1568,9 @@ static void fast_drain(ShimInstance *s)
         P.Err_Clear();
 }
 
-/* an exception from a writer or do_step: logged as fmi2Error, fast path off */
+/* an exception from a writer or do_step: what pythonfmu's path makes of it,
+ * fmi2Fatal (the glue lets none out but fault_kind = "fatal" raises on purpose);
+ * end_call then marks the instance dead and no further call enters Python */
 static fmi2Status fast_raised(ShimInstance *s, const char *fn)
 {
     PyObj *type = NULL, *value = NULL, *tb = NULL, *text;
@@ -1577,14 +1579,13 @@ static fmi2Status fast_raised(ShimInstance *s, const char *fn)
     text = value != NULL ? P.Object_Str(value) : NULL;
     message = fast_utf8(text);
     P.Err_Clear();
-    shim_log(s, fmi2Error, "%s: the Python slave raised %s; the call failed (the instance stays "
-             "usable)", fn, message ? message : "an exception");
+    shim_log(s, fmi2Fatal, "%s: the Python slave raised: %s", fn, message ? message : "an exception");
     fast_decref(text);
     fast_decref(type);
     fast_decref(value);
     fast_decref(tb);
-    s->fast.on = 0; /* the references stay until free/reset */
-    return fmi2Error;
+    s->fast.on = 0; /* the references stay until free */
+    return fmi2Fatal;
 }
 
 static const char *const FAST_KIND_NAME[FAST_KINDS] = {"real", "integer", "real", "integer"};
