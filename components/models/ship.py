@@ -170,7 +170,7 @@ INITIAL_DEPENDENCIES = {
     "yaw_rate": ["initial_yaw_rate"],
     "rudder_angle": ["initial_rudder_angle"],
     "servo_angle": ["initial_rudder_angle"],  # the gear starts where the rudder is
-    "rudder_hold_samples": [],  # no sample taken at t0
+    "rudder_hold_samples": ["rudder_hold_interval"],  # 0 or 1 sample at t0, by the interval
     "rudder_rate": ["initial_rudder_angle", "rudder_order", "rudder_limit", "rudder_rate_limit",
                     "servo_time_constant"],  # steering gear at t0
     "sway_velocity": [],
