@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import math
 
+
 from . import clarke
 from .errors import ParameterError
 from .ship_dynamics import NONLINEAR_TERMS, nomoto_yaw_acceleration
 from .steering_gear import rudder_after, rudder_rate
-
 
 def linearised_nomoto(K: float, T: float, alpha: float, nonlinear_term: str) -> tuple[float, float]:
     """(K, T) of the Nomoto model linearised at r = 0, nonlinear term included."""
@@ -169,8 +169,8 @@ INITIAL_DEPENDENCIES = {
     "heading_measured": ["initial_heading", "heading_disturbance"],
     "yaw_rate": ["initial_yaw_rate"],
     "rudder_angle": ["initial_rudder_angle"],
-    "servo_angle": ["initial_rudder_angle"],
-    "rudder_hold_samples": ["rudder_hold_interval"],
+    "servo_angle": ["initial_rudder_angle"],  # the gear starts where the rudder is
+    "rudder_hold_samples": ["rudder_hold_interval"],  # 0 or 1 sample at t0, by the interval
     "rudder_rate": ["initial_rudder_angle", "rudder_order", "rudder_limit", "rudder_rate_limit",
                     "servo_time_constant"],  # steering gear at t0
     "sway_velocity": [],
