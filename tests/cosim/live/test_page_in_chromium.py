@@ -38,7 +38,12 @@ def chromium():
     for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                      f"--window-size={WIDTH},{HEIGHT}"):
         options.add_argument(argument)
-    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    # selenium 4.51 answers each command within 120 s by default: a headless Chromium starved
+    # by a load of 12 on 2 cores missed that once; a command may take up to 600 s here, the
+    # conditions below bound the test's waits
+    driver.command_executor._client_config.timeout = 600
+    return driver
 
 
 class LiveRun:
