@@ -7,6 +7,7 @@ never the checker.
 from __future__ import annotations
 
 import ctypes
+import itertools
 import shutil
 from ctypes import byref, c_char_p, c_double, c_int, c_size_t, c_void_p, POINTER
 from pathlib import Path
@@ -15,6 +16,7 @@ import fmpy
 from fmpy.fmi2 import (fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real,
                        fmi2String, fmi2ValueReference)
+from fmpy.fmi1 import printLogMessage
 from fmpy.logging import addLoggerProxy
 
 FMI2_CO_SIMULATION = 1
@@ -22,6 +24,45 @@ FMI2_TERMINATED = 3  # fmi2StatusKind fmi2Terminated
 FMI2_LAST_SUCCESSFUL_TIME = 2
 STOP_STEPS = 5  # a defined stopTime lies this many communication steps after the start
 GARBAGE = b"\x00\x01 not a serialized FMU state {"
+
+# fmpy's logger proxy (fmpy 0.3.32 logging.so: addLoggerProxy stores the struct's logger in
+# ONE process-wide static, s_logger, and replaces it by the proxy) calls the logger
+# registered last for every FMU in the process, fmpy's own default callbacks included.
+# A logger owned by a Driver was freed with it while s_logger still pointed to it: the
+# next message of any fmpy instance in the process called a freed ctypes callback
+# (segfault in logMessage -> _CallPythonObject, 5 of 5 runs of a Driver freed then an
+# FMU2Slave logging an error; in pytest: test_model_structure after a Driver test).
+# So the Driver's logger is one module-level callback, alive as long as the process,
+# that routes by componentEnvironment to the live Driver's message list; a message for
+# no live Driver (fmpy's default callbacks) goes where fmpy's default sends it.
+_SINKS: dict[int, list] = {}  # componentEnvironment -> that Driver's messages
+_KEYS = itertools.count(1)
+_KEEP: list = []  # every callbacks struct an instance may point to (never freed)
+
+
+def _route(env, instance, status, category, message):
+    sink = _SINKS.get(env or 0)
+    if sink is None:
+        printLogMessage(env, instance or b"", status, category, message or b"")
+    else:
+        sink.append((int(status), (message or b"").decode("utf-8", "replace")))
+
+
+_LOGGER = fmi2CallbackLoggerTYPE(_route)
+
+
+def _callbacks(key: int) -> fmi2CallbackFunctions:
+    """A fresh struct (fmpy's proxy chains a struct registered twice to itself), routed
+    to ``key``, registered with the proxy and kept for the process's life."""
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _LOGGER
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE()
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE()
+    callbacks.componentEnvironment = key
+    addLoggerProxy(byref(callbacks))
+    _KEEP.append(callbacks)
+    return callbacks
+
 
 _C = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean, "String": fmi2String}
 
@@ -91,12 +132,9 @@ class Driver:
         self.lib = ctypes.CDLL(str(library))
         self._declare()
         self.messages: list[tuple[int, str]] = []
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = self._logger
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE()
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE()
-        addLoggerProxy(byref(self.callbacks))
+        self._key = next(_KEYS)
+        _SINKS[self._key] = self.messages
+        self.callbacks = _callbacks(self._key)
         de = self.md.defaultExperiment
         self.h = float(step_size or (de.stepSize if de is not None and de.stepSize else 0.1))
         self.start = 0.0
@@ -108,6 +146,8 @@ class Driver:
                                           None if self.resource_location is None else self.resource_location.encode(),
                                           byref(self.callbacks), 0, 1 if logging_on else 0)
         if not self.c:
+            self.c = None
+            _SINKS.pop(self._key, None)
             raise RuntimeError(f"{fmu_path}: fmi2Instantiate returned NULL: "
                                + "; ".join(m for _, m in self.messages))
         for name, value in (start_values or {}).items():
@@ -148,9 +188,6 @@ class Driver:
         for name, (restype, argtypes) in sig.items():
             function = getattr(lib, name)
             function.restype, function.argtypes = restype, argtypes
-
-    def _log(self, env, instance, status, category, message):
-        self.messages.append((int(status), (message or b"").decode("utf-8", "replace")))
 
     def _reset_context(self):
         self.tick = None  # communication steps since the start (time = start + tick * h)
@@ -242,6 +279,7 @@ class Driver:
     def _do_FreeInstance(self, action, record):
         self.lib.fmi2FreeInstance(self.c)
         self.c = None
+        _SINKS.pop(self._key, None)  # a freed instance logs nothing more
         record["status"] = 0
 
     def _do_SetDebugLogging(self, action, record):
@@ -347,4 +385,5 @@ class Driver:
         record["value"] = value.value
 
     def cleanup(self):
+        _SINKS.pop(self._key, None)
         shutil.rmtree(self.dir, ignore_errors=True)
