@@ -74,6 +74,14 @@ class Fmu:
         self.start = float(de.startTime) if de is not None and de.startTime else 0.0
         self.count = 0
 
+    def fresh(self):
+        """The run of the first instance of this process, with start values (nothing set): the
+        reference of the reset and two-instance checks, taken before any instance could
+        leave a value behind in the FMU's binary. The child computes it first."""
+        if getattr(self, "_fresh", None) is None:
+            self._fresh = simulate(self.instance("fresh"), self.h, SAMPLES)
+        return self._fresh
+
     def instance(self, label):
         self.count += 1
         return Instance(self, f"fmicheck_{label}_{self.count}")
@@ -195,6 +203,13 @@ def simulate(inst: Instance, h, samples, inputs_at=None, parameters=None, first=
     return out
 
 
+def step_history(fmu: Fmu, moved_inputs: dict):
+    """k -> every moved input at its start value, from half way on at its moved value: set
+    in every sample period, so that no value an instance left behind can matter."""
+    starts = {name: _number(fmu.by_name[name], fmu.by_name[name].start) for name in moved_inputs}
+    return lambda k: moved_inputs if k >= SAMPLES // 2 else starts
+
+
 def first_difference(names, a, b):
     for k, (x, y) in enumerate(zip(a, b)):
         if not same(x, y):
@@ -239,8 +254,7 @@ def step_independence(fmu: Fmu, quick=False):
     factors = QUICK_STEP_FACTORS if quick else STEP_FACTORS
     moved_inputs = perturbed_values(fmu, fmu.inputs)
 
-    def history(k):  # start values, the perturbed inputs from half way on
-        return moved_inputs if k >= SAMPLES // 2 else {}
+    history = step_history(fmu, moved_inputs)
 
     runs = {}
     for factor in factors:
@@ -270,8 +284,7 @@ def determinism(fmu: Fmu, quick=False):
     section = "not a rule of the standard: expected of a co-simulation FMU (same inputs, same outputs)"
     moved_inputs = perturbed_values(fmu, fmu.inputs)
 
-    def history(k):
-        return moved_inputs if k >= SAMPLES // 2 else {}
+    history = step_history(fmu, moved_inputs)
 
     a = simulate(fmu.instance("det"), fmu.h, SAMPLES, history)
     b = simulate(fmu.instance("det"), fmu.h, SAMPLES, history)
@@ -294,8 +307,7 @@ def fmu_state(fmu: Fmu, quick=False):
         return [report.row("FMU state round trip", "n/a", REQUIRED, "canGetAndSetFMUstate is false", section)]
     moved_inputs = perturbed_values(fmu, fmu.inputs)
 
-    def history(k):
-        return moved_inputs if k >= SAMPLES // 2 else {}
+    history = step_history(fmu, moved_inputs)
 
     half = SAMPLES // 4
     inst = fmu.instance("state")
@@ -372,7 +384,7 @@ def _perturbed_run(fmu: Fmu, inst: Instance, quick=False):
 
 def reset(fmu: Fmu, quick=False):
     section = "FMI 2.0 2.1.6 (fmi2Reset: the same state as after fmi2Instantiate, every variable at its default)"
-    fresh = simulate(fmu.instance("fresh"), fmu.h, SAMPLES)
+    fresh = fmu.fresh()
     inst = fmu.instance("reset")
     moved_run, what = _perturbed_run(fmu, inst, quick)
     inst.call("terminate")
@@ -395,7 +407,7 @@ def two_instances(fmu: Fmu, quick=False):
     name = "two instances independent"
     if fmu.md.coSimulation.canBeInstantiatedOnlyOncePerProcess:
         return [report.row(name, "n/a", REQUIRED, "canBeInstantiatedOnlyOncePerProcess is true", section)]
-    fresh = simulate(fmu.instance("alone"), fmu.h, SAMPLES)
+    fresh = fmu.fresh()
     parameters = usable_parameters(fmu, quick)
     a, b = fmu.instance("a"), fmu.instance("b")
     moved_inputs = perturbed_values(fmu, fmu.inputs)

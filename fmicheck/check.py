@@ -161,7 +161,11 @@ def call_sequence_rows(fmu, names, recipes=None, timeout=TIMEOUT):
         elif name == "resource locations":
             outcome = sequences.check_instantiation(fmu, timeout=timeout)
             bad = {k: v for k, v in outcome.items() if v not in ("ok", "NULL, as required")}
-            r = report.row(name, "fail" if bad else "pass", rules.REQUIRED,
+            # a NULL name or resource location is the master's fault (2.1.5 asks the master for
+            # both): an FMU that still instantiates is "undefined"; a crash stays required
+            soft = {k: v for k, v in bad.items() if v == "instantiated although the argument is NULL"}
+            strength = rules.REQUIRED if len(soft) < len(bad) else rules.UNDEFINED
+            r = report.row(name, "fail" if bad else "pass", strength if bad else rules.REQUIRED,
                            (f"{len(bad)} of {len(outcome)} forms: " + "; ".join(f"{k}: {v}" for k, v in bad.items()))
                            if bad else f"all {len(outcome)} forms: " + ", ".join(outcome),
                            "FMI 2.0 2.1.5 (fmi2Instantiate: fmuResourceLocation as a URI, RFC 8089)",

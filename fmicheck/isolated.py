@@ -34,6 +34,8 @@ def main() -> int:
             current["check"] = name
             emit(start=True)
             try:
+                if name in behaviour.CHECKS and fmu.outputs:
+                    fmu.fresh()  # before any check sets a value (behaviour.Fmu.fresh)
                 rows = checks[name](fmu, quick=job.get("quick", False))
             except Refused as error:
                 if error.call == "fmi2Instantiate" and fmu.count <= 1:

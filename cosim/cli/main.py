@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 
 from ..errors import ScenarioError, SimulationError
-from . import export, run, sweep
+from . import check, export, run, sweep
 from .common import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED, EXIT_RUN_FAILED
 
-COMMAND_GROUPS = (run, export, sweep)  # each has add_parsers(sub, root)
+COMMAND_GROUPS = (run, export, sweep, check)  # each has add_parsers(sub, root)
 
 
 def parser() -> argparse.ArgumentParser:
