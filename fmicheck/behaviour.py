@@ -110,7 +110,7 @@ class Instance:
             return getattr(self.slave, method)(*args)
         except FMICallException as error:
             raise Refused(name, error) from None
-        except Exception as error:  # fmpy raises for a NULL instance, a missing symbol...
+        except Exception as error:  # noqa: BLE001 - fmpy raises plain Exception for a NULL instance
             raise Refused(name, f"{type(error).__name__}: {error}") from None
 
     def set(self, values: dict) -> None:

@@ -139,7 +139,10 @@ def sequence_row(name, rep: sequences.Report, section, extra="") -> dict:
         verdict, strength = "fail", rules.UNDEFINED
     else:
         verdict, strength = "pass", rules.REQUIRED
-    return report.row(name, verdict, strength, _evidence(rep, extra), section, family="call sequences")
+    r = report.row(name, verdict, strength, _evidence(rep, extra), section, family="call sequences")
+    r["details"] = [dict(sequence=v.sequence, action=v.action, state=v.state, status=v.status, finding=v.finding,
+                         strength=v.strength, section=v.section) for v in rep.failures()]
+    return r
 
 
 def call_sequence_rows(fmu, names, recipes=None, timeout=TIMEOUT):
@@ -165,11 +168,13 @@ def call_sequence_rows(fmu, names, recipes=None, timeout=TIMEOUT):
             # both): an FMU that still instantiates is "undefined"; a crash stays required
             soft = {k: v for k, v in bad.items() if v == "instantiated although the argument is NULL"}
             strength = rules.REQUIRED if len(soft) < len(bad) else rules.UNDEFINED
-            r = report.row(name, "fail" if bad else "pass", strength if bad else rules.REQUIRED,
+            r = dict(details=[dict(form=k, outcome=v, strength=rules.UNDEFINED if k in soft else rules.REQUIRED)
+                              for k, v in bad.items()])
+            r = dict(report.row(name, "fail" if bad else "pass", strength if bad else rules.REQUIRED,
                            (f"{len(bad)} of {len(outcome)} forms: " + "; ".join(f"{k}: {v}" for k, v in bad.items()))
                            if bad else f"all {len(outcome)} forms: " + ", ".join(outcome),
                            "FMI 2.0 2.1.5 (fmi2Instantiate: fmuResourceLocation as a URI, RFC 8089)",
-                           family="call sequences")
+                           family="call sequences"), **r)
         else:
             raise ValueError(f"unknown call-sequence check {name!r}")
         r["seconds"] = time.monotonic() - started

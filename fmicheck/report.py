@@ -28,7 +28,7 @@ def row(check, verdict, strength, evidence, section, family="behaviour") -> dict
     assert verdict in ("pass", "fail", "n/a"), verdict
     assert strength in STRENGTHS, strength
     return dict(check=check, family=family, verdict=verdict, strength=strength, evidence=evidence,
-                section=section, seconds=None)
+                section=section, seconds=None, details=[])
 
 
 @dataclass

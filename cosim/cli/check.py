@@ -28,8 +28,9 @@ def add_parsers(sub, root: Path) -> None:
 
 
 def parse_recipes(texts) -> dict:
-    from ..errors import ScenarioError
     from fmicheck import rules
+
+    from ..errors import ScenarioError
     recipes = {}
     for text in texts:
         state, sep, pairs = text.partition(":")

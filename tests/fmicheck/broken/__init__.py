@@ -12,7 +12,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from tests.thirdparty.build import HERE as THIRDPARTY, build_c_fmu
+from tests.thirdparty.build import HERE as THIRDPARTY
+from tests.thirdparty.build import build_c_fmu
 
 SOURCE = THIRDPARTY / "linear_nomoto_ship"
 

@@ -1,0 +1,170 @@
+"""``fmicheck.check_fmu`` (``nfad check``) on our three FMUs, the project's C FMUs, and
+broken copies of LinearNomotoShip (tests/fmicheck/broken): each broken FMU is reported
+with its own fault and nothing else (its other findings are those of the conformant base,
+all "undefined by the standard")."""
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from fmicheck import rules
+from fmicheck.check import check_fmu
+from fmicheck.report import BEHAVIOUR, REQUIRED
+from tests.fmicheck.broken import VARIANTS, build
+
+OURS = ["ShipPlant", "Disturbances", "NfadAutopilot"]
+STATUS_INQUIRIES_BEFORE_STEPPING = {(a, s) for a in rules.STATUS_INQUIRIES
+                                    for s in (rules.INSTANTIATED, rules.INITIALIZATION, rules.ERROR)}
+
+
+def failing(report, strength=None):
+    return [r for r in report.rows if r["verdict"] == "fail" and (strength is None or r["strength"] == strength)]
+
+
+def describe(rows):
+    return [f"{r['check']}: {r['strength']}: {r['evidence'][:300]}" for r in rows]
+
+
+@pytest.fixture(scope="module")
+def broken(tmp_path_factory):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc is needed to build the broken C FMUs")
+    out = tmp_path_factory.mktemp("broken_fmus")
+    return {name: build(name, out) for name in VARIANTS}
+
+
+@pytest.fixture(scope="module")
+def reports(broken):
+    """The full check of every broken FMU, once."""
+    return {name: check_fmu(path) for name, path in broken.items()}
+
+
+def soft_findings(report):
+    """(check, strength) of every failure that is not required: the base's own."""
+    return {(r["check"], r["strength"]) for r in failing(report) if r["strength"] != REQUIRED}
+
+
+# ---------------------------------------------------------------------- our FMUs
+def _only_status_inquiries(report):
+    """Required failures other than pythonfmu's status inquiries answered fmi2OK before
+    stepping (tests/fmus/test_call_sequences.py: a change in the C status shim)."""
+    left = []
+    for r in failing(report, REQUIRED):
+        other = [d for d in r["details"] if d.get("strength") == REQUIRED
+                 and (rules.base(d.get("action", "")), d.get("state")) not in STATUS_INQUIRIES_BEFORE_STEPPING]
+        if other or not r["details"]:
+            left.append(r)
+    return left
+
+
+@pytest.mark.parametrize("name", OURS)
+def test_our_fmus_fail_no_required_check_but_the_status_inquiries_the_shim_does_not_refuse(built_fmus, name):
+    report = check_fmu(built_fmus[name])
+    assert report.load_error is None and len(report.rows) >= 16
+    assert describe(_only_status_inquiries(report)) == []
+    assert describe(failing(report, BEHAVIOUR)) == []  # step independence, determinism, finite outputs
+    checks = {r["check"]: r["verdict"] for r in report.rows}
+    for check in ("communication-step independence", "determinism", "FMU state round trip",
+                  "serialized FMU state round trip", "fmi2Reset equivalent to a fresh instance",
+                  "two instances independent", "declared output dependencies (direct feedthrough)",
+                  "declared InitialUnknowns dependencies", "outputs valid after initialization",
+                  "legal sequences", "resource locations", "fmpy validation", "units on interface variables"):
+        assert checks.get(check) == "pass", (check, describe(report.rows))
+
+
+@pytest.mark.xfail(strict=True, reason="needs a change in the C status shim: pythonfmu 0.7.0 answers "
+                   "fmi2GetRealStatus / fmi2GetBooleanStatus with fmi2OK in every state, in C++")
+def test_our_ship_plant_passes_every_required_check(built_fmus):
+    report = check_fmu(built_fmus["ShipPlant"], quick=False)
+    assert describe(failing(report, REQUIRED)) == []
+
+
+@pytest.mark.parametrize("name", OURS)
+def test_the_quick_check_of_our_fmus_runs_the_quick_subset_and_passes(built_fmus, name):
+    report = check_fmu(built_fmus[name], quick=True)
+    assert report.exit_code == 0, describe(failing(report))
+    assert {r["check"] for r in report.rows} >= {"fmpy validation", "legal sequences", "determinism",
+                                                 "communication-step independence", "two instances independent"}
+    assert not any(r["check"] in ("forbidden calls", "random walk", "resource locations") for r in report.rows)
+
+
+# ---------------------------------------------------------------------- the project's C FMUs
+def test_the_project_c_fmus_deviate_only_where_the_conformant_base_was_fixed(c_fmus):
+    """LinearNomotoShip and PlainPidAutopilot accept fmi2GetReal before initialization,
+    status inquiries before stepping and a step past a defined stopTime (required findings,
+    which tests/fmicheck/broken.CONFORMANT fixes in the copies); nothing else is required."""
+    known = {("GetReal", rules.INSTANTIATED), ("DoStepPastStopTime", rules.STEP_COMPLETE)} | {
+        (a, s) for a in rules.STATUS_INQUIRIES for s in (rules.INSTANTIATED, rules.INITIALIZATION)}
+    for path in c_fmus.values():
+        report = check_fmu(path)
+        assert report.load_error is None
+        for r in failing(report, REQUIRED):
+            assert r["check"] in ("forbidden calls", "random walk"), describe([r])
+            found = {(rules.base(d["action"]), d["state"]) for d in r["details"] if d["strength"] == REQUIRED}
+            assert found and found <= known, (path.name, found - known)
+        assert describe(failing(report, BEHAVIOUR)) == []
+
+
+# ---------------------------------------------------------------------- broken C FMUs
+def test_the_conformant_base_reports_only_undefined_findings(reports):
+    report = reports["Conformant"]
+    assert report.exit_code == 0, describe(failing(report, REQUIRED))
+    assert {s for _, s in soft_findings(report)} <= {rules.UNDEFINED}
+    assert len([r for r in report.rows if r["verdict"] == "pass"]) >= 12
+
+
+def test_an_fmu_that_accepts_a_call_its_state_forbids_is_reported_as_such_and_nothing_else(reports):
+    report = reports["AcceptsForbidden"]
+    assert report.exit_code == 1
+    bad = failing(report, REQUIRED)
+    assert {r["check"] for r in bad} == {"forbidden calls", "random walk"}
+    for r in bad:
+        required = [d for d in r["details"] if d["strength"] == REQUIRED]
+        assert required and all(d["action"] == "SetupExperiment" and d["finding"] == "forbidden call accepted"
+                                for d in required), r["details"]
+    states = {d["state"] for d in failing(report, REQUIRED)[0]["details"]}
+    assert states == {rules.INITIALIZATION, rules.STEP_COMPLETE, rules.TERMINATED}
+    assert soft_findings(report) == soft_findings(reports["Conformant"])
+
+
+def test_an_fmu_whose_results_depend_on_the_communication_step_is_reported_as_such_and_nothing_else(reports):
+    report = reports["StepDependent"]
+    assert failing(report, REQUIRED) == []
+    (row,) = failing(report, BEHAVIOUR)
+    assert row["check"] == "communication-step independence"
+    assert "tolerance 1e-06" in row["evidence"] and "step 0.5 s" in row["evidence"]
+    assert soft_findings(report) - {(row["check"], BEHAVIOUR)} == soft_findings(reports["Conformant"])
+
+
+def test_an_fmu_that_crashes_in_fmi2DoStep_is_reported_as_crashing_there_and_nothing_else(reports):
+    report = reports["CrashesInDoStep"]
+    assert report.exit_code == 1
+    bad = failing(report, REQUIRED)
+    behaviour = [r for r in bad if r["family"] == "behaviour"]
+    assert len(behaviour) == 7  # every behaviour check steps, each in a new child process
+    assert all(r["evidence"].startswith("crash in fmi2DoStep (exit status -11)") for r in behaviour)
+    for r in bad:
+        if r["family"] == "call sequences" and r["check"] != "resource locations":
+            required = [d for d in r["details"] if d["strength"] == REQUIRED]
+            assert required and all(d["action"] == "DoStep" and d["status"] == "crash" for d in required), r
+    (forms,) = [r for r in bad if r["check"] == "resource locations"]
+    assert all(d["outcome"].startswith("crash") for d in forms["details"] if d["strength"] == REQUIRED)
+    assert {r["check"] for r in report.rows if r["family"] == "static"} <= {
+        r["check"] for r in report.rows if r["verdict"] == "pass"}
+
+
+def test_an_fmu_that_leaks_state_between_instances_and_across_reset_is_reported_as_such_and_nothing_else(reports):
+    report = reports["LeaksState"]
+    assert report.exit_code == 1
+    bad = failing(report, REQUIRED)
+    assert {r["check"] for r in bad} == {"fmi2Reset equivalent to a fresh instance", "two instances independent"}
+    assert all("psi_deg" in r["evidence"] for r in bad)
+    assert soft_findings(report) == soft_findings(reports["Conformant"])
+
+
+def test_a_file_that_is_not_an_fmu_cannot_be_loaded(tmp_path):
+    path = tmp_path / "notes.fmu"
+    path.write_text("not a zip")
+    report = check_fmu(path)
+    assert report.exit_code == 2 and str(path) in report.load_error and report.rows == []
