@@ -9,5 +9,12 @@ only (it knows nothing of the FMUs it checks).
   random walk; ``Report`` with verdicts marked "required by the standard" or "undefined
   by the standard".
 
-``python -m fmicheck FMU...`` prints a summary.
+* ``static``: fmpy's validation, units on interface variables, a DefaultExperiment;
+* ``behaviour``: outputs after initialization, communication-step independence,
+  determinism, FMU state round trip, fmi2Reset, two instances, declared dependencies
+  (run in the child ``isolated``);
+* ``check``: ``check_fmu(path, quick)`` runs them all, each in a child process, into a
+  ``report.FmuReport`` (terminal table, JSON, HTML): what ``nfad check`` prints.
+
+``python -m fmicheck FMU...`` prints a summary of the call sequences; docs/check.md.
 """
