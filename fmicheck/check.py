@@ -27,6 +27,7 @@ from . import behaviour, report, rules, sequences, static
 from .report import FmuReport
 
 TIMEOUT = 120.0  # s for one check (static, behaviour) or one call-sequence child; beyond it: a hang
+STARTUP = 60.0  # s a child may take to start Python, import fmpy and begin its first check
 STATIC = tuple(static.CHECKS)
 BEHAVIOUR = tuple(behaviour.CHECKS)
 QUICK = STATIC + ("legal sequences",) + behaviour.QUICK
@@ -64,8 +65,10 @@ def run_isolated(fmu, names, quick=False, timeout=TIMEOUT):
         proc.stdin.close()
         current, calling, started, got, hung, ended = None, None, time.monotonic(), [], False, False
         while True:
+            # the clock of a check starts at its "start"; a child gets STARTUP to get there
+            allowed = timeout if current is not None else max(timeout, STARTUP)
             try:
-                line = lines.get(timeout=max(0.0, started + timeout - time.monotonic()))
+                line = lines.get(timeout=max(0.0, started + allowed - time.monotonic()))
             except queue.Empty:
                 hung = True
                 proc.kill()
@@ -93,6 +96,7 @@ def run_isolated(fmu, names, quick=False, timeout=TIMEOUT):
                 got.append(record["row"])
             elif record.get("done"):
                 seconds = time.monotonic() - started
+                started = time.monotonic()
                 for r in got:
                     r["seconds"] = seconds
                 rows += got
@@ -104,7 +108,8 @@ def run_isolated(fmu, names, quick=False, timeout=TIMEOUT):
         if current is None:
             if remaining and not ended:  # died before it started a check
                 rows.append(report.row(remaining[0], "fail", report.REQUIRED,
-                                       f"the checking process died (exit status {rc}) before the check began",
+                                       f"the checking process {'hung' if hung else 'died'} (exit status {rc}) "
+                                       "before the check began",
                                        "FMI 2.0 2.1.3", family=_family(remaining[0])))
                 remaining.pop(0)
             elif ended and rc != 0:

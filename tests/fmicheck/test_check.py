@@ -9,7 +9,7 @@ import shutil
 import pytest
 
 from fmicheck import rules
-from fmicheck.check import check_fmu
+from fmicheck.check import check_fmu, run_isolated
 from fmicheck.report import BEHAVIOUR, REQUIRED
 from tests.fmicheck.broken import VARIANTS, build
 
@@ -168,3 +168,15 @@ def test_a_file_that_is_not_an_fmu_cannot_be_loaded(tmp_path):
     path.write_text("not a zip")
     report = check_fmu(path)
     assert report.exit_code == 2 and str(path) in report.load_error and report.rows == []
+
+
+def test_an_fmu_that_hangs_in_fmi2DoStep_is_reported_as_a_hang_there_and_the_next_check_still_runs(tmp_path):
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc is needed to build the broken C FMUs")
+    path = build("HangsInDoStep", tmp_path)
+    rows, load_error = run_isolated(path, ["determinism", "units"], timeout=3.0)
+    assert load_error is None
+    hang, units = rows
+    assert hang["check"] == "determinism" and hang["verdict"] == "fail" and hang["strength"] == REQUIRED
+    assert hang["evidence"] == "hang in fmi2DoStep (no answer in 3 s)"
+    assert units["check"] == "units on interface variables" and units["verdict"] == "pass"

@@ -75,6 +75,16 @@ VARIANTS = {
 }
 
 
+# loops for ever in fmi2DoStep: checked with a short timeout only (tests/fmicheck/test_check.py)
+HANGS = {
+    "HangsInDoStep": [
+        ("if (communicationStepSize == 0.0) return fmi2OK;",
+         "if (communicationStepSize == 0.0) return fmi2OK;\n"
+         "    for (volatile int spin = 1; spin;) {} /* BROKEN: never returns */"),
+    ],
+}
+
+
 def build(name: str, out: Path) -> Path:
     """Compile the broken variant ``name`` into ``out``; -> the .fmu path."""
     ident = f"Broken{name}"
@@ -82,7 +92,7 @@ def build(name: str, out: Path) -> Path:
         src = Path(tmp) / ident
         src.mkdir()
         code = (SOURCE / "LinearNomotoShip.c").read_text()
-        for old, new in CONFORMANT + VARIANTS[name]:
+        for old, new in CONFORMANT + {**VARIANTS, **HANGS}[name]:
             if code.count(old) != 1:
                 raise ValueError(f"{name}: {old!r} found {code.count(old)} times in LinearNomotoShip.c")
             code = code.replace(old, new)
