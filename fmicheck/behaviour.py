@@ -343,11 +343,14 @@ def fmu_state(fmu: Fmu, quick=False):
 
 
 def _runs(fmu: Fmu, parameters) -> bool:
-    """Does the FMU initialize and step one sample period with these parameter values?"""
+    """Does the FMU initialize and run as long as a check does with these parameter
+    values and the inputs moved?"""
     inst = fmu.instance("probe")
+    moved_inputs = perturbed_values(fmu, fmu.inputs)
     try:
         inst.initialize(parameters)
-        for _ in range(SAMPLE_FACTOR):
+        for _ in range(SAMPLE_FACTOR * SAMPLES):
+            inst.set(moved_inputs)
             inst.step()
         inst.free()
         return True
@@ -369,8 +372,11 @@ def usable_parameters(fmu: Fmu, quick=False) -> dict:
             fmu._usable = {}
         elif not moved_all or _runs(fmu, moved_all):
             fmu._usable = moved_all
-        else:
-            fmu._usable = {k: v for k, v in moved_all.items() if _runs(fmu, {k: v})}
+        else:  # one at a time, each kept if the FMU still runs with it and those kept before
+            fmu._usable = {}
+            for k, v in moved_all.items():
+                if _runs(fmu, dict(fmu._usable, **{k: v})):
+                    fmu._usable[k] = v
     return fmu._usable
 
 
