@@ -58,9 +58,21 @@ def _only_status_inquiries(report):
     return left
 
 
+@pytest.fixture(scope="module")
+def ours(built_fmus):
+    """name -> the full check of our FMU, made once."""
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = check_fmu(built_fmus[name])
+        return cache[name]
+    return get
+
+
 @pytest.mark.parametrize("name", OURS)
-def test_our_fmus_fail_no_required_check_but_the_status_inquiries_the_shim_does_not_refuse(built_fmus, name):
-    report = check_fmu(built_fmus[name])
+def test_our_fmus_fail_no_required_check_but_the_status_inquiries_the_shim_does_not_refuse(ours, name):
+    report = ours(name)
     assert report.load_error is None and len(report.rows) >= 16
     assert describe(_only_status_inquiries(report)) == []
     assert describe(failing(report, BEHAVIOUR)) == []  # step independence, determinism, finite outputs
@@ -75,8 +87,8 @@ def test_our_fmus_fail_no_required_check_but_the_status_inquiries_the_shim_does_
 
 @pytest.mark.xfail(strict=True, reason="needs a change in the C status shim: pythonfmu 0.7.0 answers "
                    "fmi2GetRealStatus / fmi2GetBooleanStatus with fmi2OK in every state, in C++")
-def test_our_ship_plant_passes_every_required_check(built_fmus):
-    report = check_fmu(built_fmus["ShipPlant"], quick=False)
+def test_our_ship_plant_passes_every_required_check(ours):
+    report = ours("ShipPlant")
     assert describe(failing(report, REQUIRED)) == []
 
 
@@ -91,10 +103,12 @@ def test_the_quick_check_of_our_fmus_runs_the_quick_subset_and_passes(built_fmus
 
 # ---------------------------------------------------------------------- the project's C FMUs
 def test_the_project_c_fmus_deviate_only_where_the_conformant_base_was_fixed(c_fmus):
-    """LinearNomotoShip and PlainPidAutopilot accept fmi2GetReal before initialization,
-    status inquiries before stepping and a step past a defined stopTime (required findings,
-    which tests/fmicheck/broken.CONFORMANT fixes in the copies); nothing else is required."""
-    known = {("GetReal", rules.INSTANTIATED), ("DoStepPastStopTime", rules.STEP_COMPLETE)} | {
+    """LinearNomotoShip and PlainPidAutopilot accept fmi2GetReal (PlainPidAutopilot also
+    fmi2GetInteger) before initialization, status inquiries before stepping and a step past
+    a defined stopTime (required findings, which tests/fmicheck/broken.CONFORMANT fixes in
+    the copies of LinearNomotoShip); nothing else is required."""
+    known = {("GetReal", rules.INSTANTIATED), ("GetInteger", rules.INSTANTIATED),
+             ("DoStepPastStopTime", rules.STEP_COMPLETE)} | {
         (a, s) for a in rules.STATUS_INQUIRIES for s in (rules.INSTANTIATED, rules.INITIALIZATION)}
     for path in c_fmus.values():
         report = check_fmu(path)
