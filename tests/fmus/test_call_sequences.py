@@ -185,9 +185,6 @@ def test_fmi2Terminated_stays_false_after_a_refused_doStep(built_fmus):
     assert records[9]["status"] == 0 and records[9]["value"] is False
 
 
-@pytest.mark.xfail(strict=True, reason=NEEDS_SHIM_CHANGE + "pythonfmu 0.7.0's C++ fmi2DoStep latches "
-                   "fmi2Terminated = true for the instance's life once do_step returns False (a discarded "
-                   "step), fmi2Reset included")
 def test_fmi2Terminated_is_false_after_fmi2Reset_following_a_discarded_step(built_fmus):
     records = _records(built_fmus["ShipPlant"], sequences.SETUP + [
         "DoStep", "Terminate", "Reset"] + sequences.SETUP + ["DoStep", "GetBooleanStatusTerminated", "FreeInstance"],

@@ -35,6 +35,7 @@ def c_ship_case(c_fmus, logging: dict, stop_time: float = 600.0) -> dict:
     data["components"]["ship"]["fmu"] = str(c_fmus["LinearNomotoShip"])
     data["stop_time"] = stop_time
     data["logging"] = {"variables": logging}
+    data.pop("plots", None)  # the figures' columns are the case's own choice, not these
     return data
 
 

@@ -60,7 +60,7 @@ def test_the_steering_step_is_converted_to_its_parameters_unit(c_fmus, monkeypat
 
 
 def test_a_steering_parameter_of_another_quantity_is_refused(c_fmus):
-    with pytest.raises(ScenarioError, match=r"steering.parameter.*'s' and 'deg' are different quantities"):
+    with pytest.raises(ScenarioError, match=r"steering.parameter.*'s' .*and 'deg' .*are different quantities"):
         system.build(build_scenario(steering(c_fmus, "limit_deg")))
 
 

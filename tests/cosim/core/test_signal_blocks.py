@@ -86,7 +86,7 @@ def test_a_sum_of_one_output_or_of_one_output_twice_is_refused_by_the_scenario(c
     for sources in (["ship.psi_deg"], ["ship.psi_deg", "ship.psi_deg"]):
         data = c_ship_loop(c_fmus)
         data["connections"][2]["from"] = sources
-        with pytest.raises(ScenarioError, match="connections.2.from"):
+        with pytest.raises(ScenarioError, match=r"connections\[2\]\.from"):
             build_scenario(data)
 
 
