@@ -9,14 +9,22 @@ from __future__ import annotations
 import ctypes
 import itertools
 import shutil
-from ctypes import byref, c_char_p, c_double, c_int, c_size_t, c_void_p, POINTER
+from ctypes import POINTER, byref, c_char_p, c_double, c_int, c_size_t, c_void_p
 from pathlib import Path
 
 import fmpy
 from fmpy.fmi1 import printLogMessage
-from fmpy.fmi2 import (fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real,
-                       fmi2String, fmi2ValueReference)
+from fmpy.fmi2 import (
+    fmi2Boolean,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Integer,
+    fmi2Real,
+    fmi2String,
+    fmi2ValueReference,
+)
 from fmpy.logging import addLoggerProxy
 
 FMI2_CO_SIMULATION = 1

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import math
 
-
 from . import clarke
 from .errors import ParameterError
 from .ship_dynamics import NONLINEAR_TERMS, nomoto_yaw_acceleration
 from .steering_gear import rudder_after, rudder_rate
+
 
 def linearised_nomoto(K: float, T: float, alpha: float, nonlinear_term: str) -> tuple[float, float]:
     """(K, T) of the Nomoto model linearised at r = 0, nonlinear term included."""
