@@ -330,6 +330,8 @@ typedef struct {
     fmi2FMUstate *states;         /* FMU states handed out and not yet freed  */
     size_t n_states, cap_states;
     FastState fast;               /* the fast path's Python references        */
+    int initialized;              /* fmi2ExitInitializationMode succeeded     */
+                                  /* since instantiate/reset: status inquiries */
 } ShimInstance;
 
 static const char *status_category(fmi2Status s)
@@ -1903,7 +1905,14 @@ SHIM_EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 
 SHIM_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    FORWARD0(ExitInitializationMode, c);
+    ShimInstance *s = begin_call(c, "fmi2ExitInitializationMode");
+    fmi2Status st;
+    if (s == NULL)
+        return fmi2Error;
+    st = end_call(s, g_inner.ExitInitializationMode(s->inner), "fmi2ExitInitializationMode");
+    if (st <= fmi2Warning)
+        s->initialized = 1;
+    return st;
 }
 
 SHIM_EXPORT fmi2Status fmi2Terminate(fmi2Component c) { FORWARD0(Terminate, c); }
@@ -1918,6 +1927,8 @@ SHIM_EXPORT fmi2Status fmi2Reset(fmi2Component c)
     fast_release(s);
     fast_forget();
     st = end_call(s, g_inner.Reset(s->inner), "fmi2Reset");
+    if (st <= fmi2Warning)
+        s->initialized = 0; /* back to instantiated */
     if (!s->dead)
         fast_take(s);
     return st;
@@ -2248,6 +2259,12 @@ static fmi2Status fast_status(ShimInstance *s, int inquiry, fmi2StatusKind k, vo
             return fmi2Error;                                                            \
         if (value == NULL) {                                                             \
             shim_log(s, fmi2Error, "fmi2" #fn ": value is a NULL pointer");              \
+            return fmi2Error;                                                            \
+        }                                                                                \
+        if (!s->initialized) { /* pythonfmu 0.7.0 answers fmi2OK in every state */       \
+            shim_log(s, fmi2Error, "fmi2" #fn ": not allowed before "                    \
+                     "fmi2ExitInitializationMode (FMI 2.0 section 4.2.4: status "          \
+                     "inquiries belong to stepComplete, stepFailed and terminated)");     \
             return fmi2Error;                                                            \
         }                                                                                \
         return fast_status(s, INQUIRY_##fn, k, value,                                    \

@@ -14,8 +14,6 @@ from fmicheck.report import BEHAVIOUR, REQUIRED
 from tests.fmicheck.broken import VARIANTS, build
 
 OURS = ["ShipPlant", "Disturbances", "NfadAutopilot"]
-STATUS_INQUIRIES_BEFORE_STEPPING = {(a, s) for a in rules.STATUS_INQUIRIES
-                                    for s in (rules.INSTANTIATED, rules.INITIALIZATION, rules.ERROR)}
 
 
 def failing(report, strength=None):
@@ -46,18 +44,6 @@ def soft_findings(report):
 
 
 # ---------------------------------------------------------------------- our FMUs
-def _only_status_inquiries(report):
-    """Required failures other than pythonfmu's status inquiries answered fmi2OK before
-    stepping (tests/fmus/test_call_sequences.py: a change in the C status shim)."""
-    left = []
-    for r in failing(report, REQUIRED):
-        other = [d for d in r["details"] if d.get("strength") == REQUIRED
-                 and (rules.base(d.get("action", "")), d.get("state")) not in STATUS_INQUIRIES_BEFORE_STEPPING]
-        if other or not r["details"]:
-            left.append(r)
-    return left
-
-
 @pytest.fixture(scope="module")
 def ours(built_fmus):
     """name -> the full check of our FMU, made once."""
@@ -71,10 +57,10 @@ def ours(built_fmus):
 
 
 @pytest.mark.parametrize("name", OURS)
-def test_our_fmus_fail_no_required_check_but_the_status_inquiries_the_shim_does_not_refuse(ours, name):
+def test_our_fmus_fail_no_required_check(ours, name):
     report = ours(name)
     assert report.load_error is None and len(report.rows) >= 16
-    assert describe(_only_status_inquiries(report)) == []
+    assert describe(failing(report, REQUIRED)) == [] and report.exit_code == 0
     assert describe(failing(report, BEHAVIOUR)) == []  # step independence, determinism, finite outputs
     checks = {r["check"]: r["verdict"] for r in report.rows}
     for check in ("communication-step independence", "determinism", "FMU state round trip",
@@ -83,13 +69,6 @@ def test_our_fmus_fail_no_required_check_but_the_status_inquiries_the_shim_does_
                   "declared InitialUnknowns dependencies", "outputs valid after initialization",
                   "legal sequences", "resource locations", "fmpy validation", "units on interface variables"):
         assert checks.get(check) == "pass", (check, describe(report.rows))
-
-
-@pytest.mark.xfail(strict=True, reason="needs a change in the C status shim: pythonfmu 0.7.0 answers "
-                   "fmi2GetRealStatus / fmi2GetBooleanStatus with fmi2OK in every state, in C++")
-def test_our_ship_plant_passes_every_required_check(ours):
-    report = ours("ShipPlant")
-    assert describe(failing(report, REQUIRED)) == []
 
 
 @pytest.mark.parametrize("name", OURS)

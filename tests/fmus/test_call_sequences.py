@@ -82,14 +82,14 @@ def test_each_call_the_state_forbids_is_refused_with_fmi2Error(built_fmus, name,
     assert describe([v for v in report.failures() if not known_shim_finding(v)]) == []
 
 
-@pytest.mark.xfail(strict=True, reason=NEEDS_SHIM_CHANGE + "pythonfmu 0.7.0 answers fmi2GetRealStatus and "
-                   "fmi2GetBooleanStatus with fmi2OK in every state, in C++ (Python never sees the call)")
 @pytest.mark.parametrize("name", OURS)
 def test_status_inquiries_are_refused_outside_the_states_that_allow_them(built_fmus, name):
     probes = {k: v for k, v in sequences.forbidden_probes(built_fmus[name], RECIPES).items()
               if k.split(" in ")[0] in rules.STATUS_INQUIRIES}
     report = sequences.run(built_fmus[name], probes, together=True)
-    assert len(probes) == 2 * 3 and describe(report.failures()) == []
+    # the shim refuses them before fmi2ExitInitializationMode (pythonfmu 0.7.0 answers fmi2OK in
+    # every state, in C++); in the error state the standard leaves them undefined
+    assert len(probes) == 2 * 3 and describe(report.failures(required_only=True)) == []
 
 
 # ---------------------------------------------------------------------- random walk
