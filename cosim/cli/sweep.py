@@ -59,8 +59,7 @@ def cmd_sweep(args) -> int:
     from ..sweep.runner import run
     path = sweep_path(args.sweep, scenario_folders(args.scenarios))
     folders = scenario_folders(args.scenarios)
-    scenarios = next((f for f in folders if path.resolve().is_relative_to(f.resolve())), None)  # base scenarios there
-    sweep = load(path, scenarios=scenarios)
+    sweep = load(path, scenarios=folders)  # a named base: beside the sweep file, then --scenarios / the usual folders
     fmus = fmus_folder(args.fmus, sweep.base.folder())
     if args.dry_run:
         sweep.check(fmus)

@@ -175,7 +175,7 @@ def _token(value) -> str:
     return re.sub(r"[^A-Za-z0-9.-]", "_", text)
 
 
-def _resolve_base(text: str, path: Optional[Path], scenarios: Optional[Path]) -> Path:
+def _resolve_base(text: str, path: Optional[Path], scenarios) -> Path:
     folder = path.parent if path is not None else Path.cwd()
     candidate = Path(text)
     if not candidate.is_absolute():
@@ -184,7 +184,11 @@ def _resolve_base(text: str, path: Optional[Path], scenarios: Optional[Path]) ->
         return candidate.resolve()
     looked = [candidate]
     if not text.endswith(".toml") and "/" not in text:
-        for where in (folder, folder.parent, scenarios):
+        if scenarios is None:
+            scenarios = []
+        elif isinstance(scenarios, (str, Path)):
+            scenarios = [scenarios]
+        for where in (folder, folder.parent, *scenarios):
             if where is not None:
                 named = Path(where) / f"{text}.toml"
                 looked.append(named)
@@ -195,7 +199,9 @@ def _resolve_base(text: str, path: Optional[Path], scenarios: Optional[Path]) ->
 
 
 def from_dict(data: dict, source: str = "<sweep>", path: Optional[Path] = None,
-              scenarios: Optional[Path] = None) -> Sweep:
+              scenarios=None) -> Sweep:
+    """``scenarios``: a folder or a list of folders searched for a named base scenario after the
+    sweep file's own folder and its parent."""
     try:
         spec = SweepFile.model_validate(data)
     except ValidationError as error:
@@ -249,7 +255,7 @@ def from_dict(data: dict, source: str = "<sweep>", path: Optional[Path] = None,
     return sweep
 
 
-def load(path, scenarios: Optional[Path] = None) -> Sweep:
+def load(path, scenarios=None) -> Sweep:
     """Read and validate a sweep file (raises SweepError naming the file and the key).
     The FMUs are checked by :meth:`Sweep.check` (``run`` calls it)."""
     path = Path(path)

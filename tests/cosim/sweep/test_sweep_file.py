@@ -158,3 +158,26 @@ def test_an_axis_over_a_connected_input_is_refused_before_running(tmp_path, fmus
 def test_a_plot_of_an_unknown_metric_is_refused(tmp_path):
     text = problem(tmp_path, 'steering_step = [6.0, 8.0]\n\n[[plots]]\nmetric = "J_dge2"\nx = "steering_step"')
     assert "plots[0].metric" in text and "J_dge2" in text and "J_deg2" in text, text
+
+
+def test_a_sweep_file_in_any_folder_finds_its_named_base_in_the_scenario_folders(tmp_path, fmus_dir):
+    """A named base ("course_change") is looked for beside the sweep file, then in --scenarios
+    (or ./scenarios, $NFAD_SCENARIOS and the installed project's scenarios)."""
+    from tests.support.cli import nfad
+    from tests.support.scenarios import ship_alone_dict, write_toml
+    (tmp_path / "elsewhere").mkdir()
+    sweep_file = tmp_path / "elsewhere" / "s.toml"
+    sweep_file.write_text('name = "s"\nbase = "course_change"\nstop_time = 10.0\n[axes]\nsteering_step = [6.0, 8.0]\n')
+    code, out, err = nfad("sweep", sweep_file, "--fmus", fmus_dir, "--dry-run", cwd=tmp_path)
+    assert code == 0, err
+    assert "2 cases" in out
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    write_toml(mine / "ship_only.toml", ship_alone_dict(stop_time=1.0))
+    sweep_file.write_text('name = "s"\nbase = "ship_only"\nstop_time = 1.0\n[axes]\n"ship.K" = [0.05, 0.1]\n')
+    code, out, err = nfad("sweep", sweep_file, "--fmus", fmus_dir, "--dry-run", cwd=tmp_path)
+    assert code == 2 and "no scenario 'ship_only'" in err and str(REPO / "scenarios" / "ship_only.toml") in err
+    code, out, err = nfad("sweep", sweep_file, "--scenarios", mine, "--fmus", fmus_dir, "--dry-run",
+                          cwd=tmp_path)
+    assert code == 0, err
+    assert "2 cases" in out
