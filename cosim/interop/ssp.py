@@ -140,6 +140,7 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
     settings = initial_values(sys)
     files = {}
     places = fmu_places(sys, lambda component, file_name: f"{component}.fmu")
+    used_units: dict = {}  # connector unit -> the components whose connectors have it
     for name in sys.order:
         interface = sys.interfaces[name]
         fmu, place = places[name]
@@ -157,17 +158,25 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
                     continue
                 connector = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": var.name, "kind": kind})
                 attributes = {"unit": var.unit} if var.unit and var.type == "Real" else {}
+                if attributes:
+                    used_units.setdefault(var.unit, []).append(name)
                 ET.SubElement(connector, _q("ssc", var.type if var.type in _TYPES else "Real"), attributes)
-        if name in settings:
+        values = _written(settings.get(name, {}), interface)
+        if values:
             ssv = f"resources/{name}.ssv"
-            files[ssv] = _parameter_set(settings[name])
+            files[ssv] = _parameter_set(values)
             bindings = ET.SubElement(component, _q("ssd", "ParameterBindings"))
             ET.SubElement(bindings, _q("ssd", "ParameterBinding"), {"source": ssv})
-        annotations = ET.SubElement(component, _q("ssd", "Annotations"))
-        annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP})
-        ET.SubElement(annotation, _q("osp", "StepSizeHint"),
-                      {"value": repr(sys.multiples[name] * scenario.step)})
-    connections = ET.SubElement(system, _q("ssd", "Connections"))
+        if sys.multiples[name] != 1:
+            # only where the component's step is not the base step: OMSimulator's SSP importer
+            # refuses ssd:Annotations in a Component ('Unexpected tag "ssd:Annotations"', docs/engines.md),
+            # although SSP 1.0 allows them; libcosim steps a component without a hint at the base step
+            annotations = ET.SubElement(component, _q("ssd", "Annotations"))
+            annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP})
+            ET.SubElement(annotation, _q("osp", "StepSizeHint"),
+                          {"value": repr(sys.multiples[name] * scenario.step)})
+    if sys.links:  # SSP 1.0: an ssd:Connections holds at least one ssd:Connection
+        connections = ET.SubElement(system, _q("ssd", "Connections"))
     for link in sys.links:
         connection = ET.SubElement(connections, _q("ssd", "Connection"), {
             "startElement": link.source.component, "startConnector": link.source.variable.name,
@@ -176,6 +185,7 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
             connection.set("suppressUnitConversion", "true")
             ET.SubElement(connection, _q("ssc", "LinearTransformation"),
                           {"factor": repr(link.convert.factor), "offset": repr(link.convert.offset)})
+    _units(root, sys, used_units)
     experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
                                {"startTime": repr(scenario.start_time), "stopTime": repr(scenario.stop_time)})
     annotations = ET.SubElement(experiment, _q("ssd", "Annotations"))
@@ -191,6 +201,46 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
             else:
                 z.writestr(arcname, content)
     return archive, skipped
+
+
+def _written(values: dict, interface) -> dict:
+    """The t0 values of one component as its .ssv holds them: all but a String equal to the
+    FMU's declared start (the FMU starts with it anyway). OMSimulator's SSP importer refuses
+    ssv:String, which SSP 1.0 allows (docs/engines.md): so a scenario that sets a String
+    parameter only to its default (course_change's mode = "nfad") gives it none."""
+    kept = {}
+    for variable, (vtype, value) in values.items():
+        var = interface.variables.get(variable)
+        if vtype == "String" and var is not None and var.start is not None and str(var.start) == str(value):
+            continue
+        kept[variable] = (vtype, value)
+    return kept
+
+
+def _units(root, sys, used: dict) -> None:
+    """ssd:Units (SSP 1.0 5.5) for the connectors' units, from the FMUs' unitDefinitions
+    (or the known units, for an FMU that names a unit without defining it), so that a
+    connector's unit refers to a definition in the SSD, as SSP 1.0 5.3.3 asks. A unit
+    without base units, or that two FMUs define differently, is left out (its connectors
+    keep the name)."""
+    from ..core.model_description import BASE_UNITS
+    from ..core.units import resolve
+    definitions = {}
+    for unit, components in used.items():
+        found = {resolve(unit, sys.interfaces[c].units) for c in dict.fromkeys(components)}
+        if len(found) == 1 and None not in found:
+            definitions[unit] = found.pop()
+    if not definitions:
+        return
+    units = ET.SubElement(root, _q("ssd", "Units"))
+    for name, definition in definitions.items():
+        unit = ET.SubElement(units, _q("ssc", "Unit"), {"name": name})
+        attributes = {b: str(e) for b, e in zip(BASE_UNITS, definition.exponents) if e}
+        if definition.factor != 1.0:
+            attributes["factor"] = repr(float(definition.factor))
+        if definition.offset != 0.0:
+            attributes["offset"] = repr(float(definition.offset))
+        ET.SubElement(unit, _q("ssc", "BaseUnit"), attributes)
 
 
 def _parameter_set(values: dict) -> str:

@@ -344,6 +344,8 @@ def test_ssp_and_osp_exports_share_the_t0_values_and_the_not_exported_wording(fm
         "s:Simulators/s:Simulator[@name='autopilot']/s:InitialValues/s:InitialValue", NS)}
     ssv = ET.fromstring(zipfile.ZipFile(archive).read("resources/autopilot.ssv"))
     ssv_ns = {"ssv": ssp.NS["ssv"]}
-    assert initial == {p.get("name"): next(iter(p)).get("value") for p in ssv.findall("ssv:Parameters/ssv:Parameter", ssv_ns)}
+    written = {p.get("name"): next(iter(p)).get("value") for p in ssv.findall("ssv:Parameters/ssv:Parameter", ssv_ns)}
+    # the .ssv leaves out a String equal to the FMU's start (OMSimulator refuses ssv:String): mode = "nfad"
+    assert initial == {**written, "mode": "nfad"} and "mode" not in written
     assert initial["heading_setpoint"] == "0.5"
     assert ssp.initial_values(system_mod.build(sc, fmus))["autopilot"]["heading_setpoint"] == ("Real", 0.5)
