@@ -1,6 +1,11 @@
 """What the SSP and OSP-IS readers share beyond XML: the unit conversions this master derives
-for a system's connections, against which an imported LinearTransformation is checked."""
+for a system's connections, and an imported LinearTransformation read as the unit conversion
+or as the connection's gain and offset (the signal blocks of cosim.core.scenario.Connection)."""
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
 
 
 def link_conversions(system) -> dict:
@@ -24,3 +29,70 @@ def refuse_sums(scenario, system, form: str, why: str) -> None:
                     f"{scenario.connections[i].target}): sums {len(scenario.connections[i].sources)} outputs into "
                     f"one input; {form} {why}" for i in summed]
         raise ScenarioError(problems, scenario.source or scenario.name)
+
+
+@dataclass(frozen=True)
+class Transformation:
+    """An imported LinearTransformation on the connection ``data["connections"][index]``
+    (``source`` -> ``target``): target = factor * source + offset, applied instead of the
+    unit conversion. ``refused``: why one that is not the unit conversion cannot be read
+    where the units differ (None: it becomes the connection's gain and offset)."""
+    index: int
+    source: str
+    target: str
+    factor: float
+    offset: float
+    at: str
+    refused: Optional[str] = None
+
+
+def as_gain_and_offset(convert, factor: float, offset: float) -> tuple[float, float]:
+    """(gain, offset) of a connection whose conversion, gain * convert + offset (the
+    master's: cosim.core.system), is target = factor * source + offset. The gain is taken
+    among the floats nearest factor / convert.factor so that gain * convert.factor is
+    ``factor`` to the bit where one is (so an exported gain reads back exactly), the offset
+    likewise; otherwise the nearest (within a few ulps)."""
+    gain = _bit_exact(factor / convert.factor, lambda g: g * convert.factor == factor)
+    shift = _bit_exact(offset - gain * convert.offset, lambda o: gain * convert.offset + o == offset)
+    return gain, shift
+
+
+def _bit_exact(guess: float, exact, ulps: int = 8) -> float:
+    below = above = guess
+    if exact(guess):
+        return guess
+    for _ in range(ulps):
+        below, above = math.nextafter(below, -math.inf), math.nextafter(above, math.inf)
+        for candidate in (below, above):
+            if exact(candidate):
+                return candidate
+    return guess
+
+
+def read_transformations(data: dict, transforms: list, build) -> dict:
+    """Apply imported ``Transformation``s: one that equals the unit conversion the master
+    derives (``same_conversion``) is that conversion; any other becomes the connection's gain
+    and offset in ``data`` (or a ScenarioError naming it, where ``refused``). ``build(data)``
+    -> the built system; returns link_conversions of the final system (a pair connected
+    without the transformation too is missing from it: the caller names that)."""
+    from ..errors import ScenarioError
+    derived = link_conversions(build(data))
+    changed = False
+    for t in transforms:
+        convert = derived.get((t.source, t.target))
+        if convert is None or same_conversion(convert, t.factor, t.offset):
+            continue
+        if t.refused and not convert.identity:
+            raise ScenarioError(f"{t.at}: {t.refused} (the conversion of the connectors' units: factor "
+                                f"{convert.factor}, offset {convert.offset}); refused")
+        gain, shift = as_gain_and_offset(convert, t.factor, t.offset)
+        data["connections"][t.index].update(gain=gain, offset=shift)
+        changed = True
+    if changed:
+        derived = link_conversions(build(data))
+        for t in transforms:
+            convert = derived.get((t.source, t.target))
+            if convert is not None and not same_conversion(convert, t.factor, t.offset):
+                raise ScenarioError(f"{t.at}: LinearTransformation factor {t.factor} offset {t.offset}: read as "
+                                    f"gain and offset, the master converts by ({convert.factor}, {convert.offset})")
+    return derived

@@ -41,7 +41,7 @@ from urllib.parse import unquote, urlparse
 from xml.etree import ElementTree as ET
 
 from ..errors import ScenarioError
-from ._common import link_conversions, refuse_sums, same_conversion
+from ._common import Transformation, read_transformations, refuse_sums
 from ._xml import child, children, local, number
 
 SYSTEM_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -419,8 +419,9 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     needed), VariableGroupConnection (groups from the OspModelDescriptions, 1.0.0 or 1.0.1,
     named after the modelName (libcosim) or the FMU file (osp-validator, ospx), beside the
     FMUs or the configuration, nested groups included), LinearTransformation
-    functions (which must match the conversion the master derives from the units: this
-    master converts by units only). Refused, naming the element: Sum and VectorSum
+    functions (applied alone, as libcosim does: one equal to the conversion the master
+    derives from the units is that conversion, any other becomes the connection's gain and
+    offset, as this module exports them). Refused, naming the element: Sum and VectorSum
     functions, SignalGroupConnection, the ecco algorithm, the pre-OSP-IS MSMI format
     (no version, VariableConnections/ScalarConnection). Logged: LogConfig.xml's
     variables if the folder has one, else every output; its ``decimationFactor`` (per
@@ -585,8 +586,9 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
         variable(*signal_ends["in"], at), variable(*signal_ends["out"], at)
         source, target = ".".join(signal_ends["in"]), ".".join(signal_ends["out"])
         data["connections"].append({"from": source, "to": target})
-        transforms.append((source, target, number(function.get("factor", "1"), f"{at}: factor"),
-                           number(function.get("offset", "0"), f"{at}: offset"), at))
+        transforms.append(Transformation(len(data["connections"]) - 1, source, target,  # libcosim: alone
+                                         number(function.get("factor", "1"), f"{at}: factor"),
+                                         number(function.get("offset", "0"), f"{at}: offset"), at))
     named = {f.get("name") for f in (functions if functions is not None else [])}
     for i, element in enumerate(connections):
         signal = child(element, "Signal") if local(element.tag) == "SignalConnection" else None
@@ -594,18 +596,13 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
             raise ScenarioError(f"{where}: Connections[{i}] (SignalConnection): no function {signal.get('function')!r} "
                          f"(Functions: {', '.join(sorted(n for n in named if n)) or 'none'})")
     data["logging"]["variables"], data["logging"]["decimation"] = _logged(base, interfaces, order)
+    # a function that is not the unit conversion: the connection's gain and offset
+    derived = read_transformations(data, transforms, lambda d: system_mod.build(from_dict(d, where)))
+    for t in transforms:
+        if (t.source, t.target) not in derived:  # also a plain connection: the master keeps one link per input
+            raise ScenarioError(f"{t.at}: {t.source} -> {t.target} is connected twice (also without the function)")
     scenario = from_dict(data, where)
-    built = system_mod.build(scenario)
-    derived = link_conversions(built)
-    for source, target, factor, offset, at in transforms:
-        convert = derived.get((source, target))
-        if convert is None:  # the pair is also a plain connection: the master keeps one link per input
-            raise ScenarioError(f"{at}: {source} -> {target} is connected twice (also without the function)")
-        if not same_conversion(convert, factor, offset):
-            raise ScenarioError(f"{at}: {source} -> {target}: factor {factor} offset {offset} differs from the "
-                                f"conversion of the variables' units ({convert.factor}, {convert.offset}); "
-                                f"this master converts by units only")
-    functional = {(s, t) for s, t, *_ in transforms}
+    functional = {(t.source, t.target) for t in transforms}
     for (source, target), convert in derived.items():
         if (source, target) not in functional and not convert.identity:
             raise ScenarioError(f"{where}: connection {source} -> {target} joins different units without a "

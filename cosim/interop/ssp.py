@@ -4,13 +4,20 @@ that this master runs SSPs: those it writes and those other tools write, see ``l
 An exported archive holds ``SystemStructure.ssd``, the FMUs under ``resources/``, one
 parameter set per component (``resources/<component>.ssv``, all named ``initial``:
 the parameters, the steering step and the t0 events), connections with a
-``ssc:LinearTransformation`` where units are converted (with
+``ssc:LinearTransformation`` where units are converted or a connection has a gain or an
+offset (factor and offset of the whole: gain * unit conversion + offset; with
 ``suppressUnitConversion="true"``: SSP 1.0 applies a transformation on top of the
 automatic unit conversion otherwise, so a unit-converting importer such as OMSimulator
-would convert twice; libcosim and ecos apply the transformation alone), and the OSP annotations
-``FixedStepAlgorithm`` (base step) and ``StepSizeHint`` (each component's step), so
-that multi-rate survives (when a slower component's outputs become visible is the
-engine's choice: docs/engines.md). Events after t0, conditional events, variants and
+would convert twice; libcosim and ecos apply the transformation alone), ``ssd:Units``
+for the connectors' units (from the FMUs' unitDefinitions), and the OSP annotations
+``FixedStepAlgorithm`` (base step) and, for a component whose step is not the base step,
+``StepSizeHint``, so that multi-rate survives (when a slower component's outputs become
+visible is the engine's choice: docs/engines.md). The SSD and the .ssv files validate
+against the SSP 1.0 XSDs (tests/cosim/interop/test_ssp_schema.py, with FMPy's copy).
+For OMSimulator's C++ importer, which refuses an ssd:Annotations in a Component and
+ssv:String values (measured; docs/engines.md), a single-rate export has no component
+annotations and a String parameter set to the FMU's own start value is not written; a
+sum of outputs has no SSP form and is refused on export with the reason. Events after t0, conditional events, variants and
 Gauss-Seidel have no SSP form and are listed as not exported (logging and metrics are
 the importer's business). Two different FMUs with the same file name are placed as
 ``resources/<component>.fmu``.
@@ -35,7 +42,7 @@ from ..core import system as system_mod
 from ..core.archive import extract
 from ..core.scenario import Scenario, from_dict
 from ..errors import ScenarioError
-from ._common import link_conversions, refuse_sums, same_conversion
+from ._common import Transformation, read_transformations, refuse_sums
 from ._xml import local, number
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -367,11 +374,14 @@ def load(archive, work_dir=None, output_visibility: str = "communication_point",
     application/x-fmu-sharedlibrary whose sources are relative URIs (``./``, ``%20``,
     ``file:`` allowed); ssd:Connectors (their units, resolved with ssd:Units, must agree
     with the FMU's; a connector unit stands for an FMU variable without one); connections
-    (an ssc:LinearTransformation, with or without suppressUnitConversion, must equal the
-    unit conversion the master derives, since this master converts by units only;
-    libcosim and ecos apply the transformation alone, which is how it is read; without
-    one, units are converted as SSP says, unless suppressUnitConversion, which is then
-    refused where the units differ); connections to the system's own output connectors
+    (an ssc:LinearTransformation equal to the unit conversion the master derives is that
+    conversion, with or without suppressUnitConversion, as libcosim and ecos apply it
+    alone; any other becomes the connection's gain and offset (``Connection.gain``,
+    ``offset``: target = factor * source + offset, what this module exports), with
+    suppressUnitConversion or between the same units, and is refused between different
+    units without it, where SSP 1.0 and those engines read it differently; without a
+    transformation, units are converted as SSP says, unless suppressUnitConversion, which
+    is then refused where the units differ); connections to the system's own output connectors
     (logged); parameter bindings (5.3.4) on components and on the system (hierarchical
     ``component.variable`` names, ``prefix``), from .ssv files (any namespace prefix) or
     inline, ssv Real (with ``unit``: converted), Integer, Boolean, String; the step from
@@ -571,22 +581,25 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
         data["connections"].append(entry)
         suppress = _BOOLEAN.get(connection.get("suppressUnitConversion", "false").strip())
         transform = connection.find("ssc:LinearTransformation", NS)
+        index = len(data["connections"]) - 1
         if transform is not None:
-            transforms.append((source, target, number(transform.get("factor", "1"), f"{at}: factor"),
-                               number(transform.get("offset", "0"), f"{at}: offset"), at))
+            # with suppressUnitConversion (as this module writes) it replaces the unit conversion; without,
+            # SSP 1.0 applies it on top of one, libcosim and ecos alone: only the same units read alike
+            factor = number(transform.get("factor", "1"), f"{at}: factor")
+            offset = number(transform.get("offset", "0"), f"{at}: offset")
+            refused = None if suppress else (
+                f"LinearTransformation factor {factor} offset {offset} without suppressUnitConversion: SSP 1.0 "
+                f"applies it on top of the unit conversion, libcosim and ecos alone, so what it means is not "
+                f"decided (with suppressUnitConversion=\"true\" it replaces the conversion)")
+            transforms.append(Transformation(index, source, target, factor, offset, at, refused))
         elif suppress:
-            transforms.append((source, target, 1.0, 0.0, f"{at} (suppressUnitConversion, no transformation)"))
+            transforms.append(Transformation(index, source, target, 1.0, 0.0, f"{at} (suppressUnitConversion, no "
+                                             f"transformation)", "the value would be copied unconverted between "
+                                                                 "different units"))
     logged[:] = list(dict.fromkeys(logged))
-    scenario = from_dict(data, where)
-    built = system_mod.build(scenario)  # the master's own unit conversions
-    derived = link_conversions(built)
-    for source, target, factor, offset, at in transforms:
-        convert = derived[source, target]
-        if not same_conversion(convert, factor, offset):
-            raise ScenarioError(f"{at}: LinearTransformation factor {factor} offset {offset} differs from the "
-                                f"unit conversion of the connectors ({convert.factor}, {convert.offset}); "
-                                f"this master converts by units only")
-    return scenario
+    # a transformation that is not the unit conversion: the connection's gain and offset
+    read_transformations(data, transforms, lambda d: system_mod.build(from_dict(d, where)))
+    return from_dict(data, where)
 
 
 def _variable(interface, component: str, name: str, at: str):
