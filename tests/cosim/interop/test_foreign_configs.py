@@ -313,8 +313,6 @@ OSP_REFUSALS = [  # edits of libcosim_functions/OspSystemStructure.xml, in forms
     (lambda t: t.replace('<Simulator name="ship" source="LinearNomotoShip.fmu"/>',
                          '<Simulator name="ship" source="proxyfmu://localhost?file=LinearNomotoShip.fmu"/>'),
      r"Simulator 'ship'.*proxyfmu"),
-    (lambda t: t.replace('factor="0.017453292519943295"', 'factor="0.0175"'),
-     r"Functions/LinearTransformation 'headingToRad'.*0.0175"),
 ]
 
 
@@ -331,6 +329,26 @@ def test_what_this_master_cannot_run_in_an_osp_configuration_is_refused(fmus, tm
     structure.write_text(structure.read_text().replace("ecco", "fixedStep"))
     with pytest.raises(scenario_mod.ScenarioError, match=r"Simulator 'ship'.*model exchange only"):
         osp.load(folder)
+
+
+def test_a_foreign_function_that_is_not_the_unit_conversion_runs_as_libcosim_runs_it(fmus, tmp_path):
+    """headingToRad with factor 0.0175 (not pi/180): libcosim applies it as written; so
+    does this master (read as a gain on the deg -> rad conversion)."""
+    from cosim.core import system as system_mod
+    folder = stage("libcosim_functions", fmus, tmp_path)
+    structure = folder / "OspSystemStructure.xml"
+    structure.write_text(structure.read_text().replace('factor="0.017453292519943295"', 'factor="0.0175"'))
+    sc = osp.load(folder)
+    link = next(x for x in system_mod.build(sc).links if x.target.variable.name == "heading"
+                and x.target.component == "disturbances")
+    assert (link.convert.factor, link.convert.offset) == (0.0175, 0.0)
+    sc = sc.model_copy(update={"stop_time": 60.0})
+    ours = run(sc, tmp_path / "ours")
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    theirs = libcosim(CosimExecution.from_osp_config_file(str(folder)), sc)
+    for column in DEG:
+        assert np.max(np.abs(theirs[column] - ours[column])) <= 1e-11, column
 
 
 # ----------------------------------------------------------------------------- nfad run

@@ -148,12 +148,18 @@ def test_what_this_master_cannot_run_is_refused_naming_the_element(fmus, tmp_pat
         osp.load(structure)
 
 
-def test_unconverted_or_wrongly_converted_units_are_refused(fmus, tmp_path):
+def test_a_function_that_is_not_the_unit_conversion_is_a_gain_and_unconverted_units_are_refused(fmus, tmp_path):
+    """libcosim applies a LinearTransformation alone: factor 57.0 on rad -> deg is read as
+    the gain 57.0 / (180 / pi), so that the master converts by 57.0 exactly, as libcosim does."""
+    from cosim.core import system as system_mod
     structure, text = _exported(fmus, tmp_path, c_ship_case())
-    wrong = re.sub(r'(name="to_ship_delta_cmd_deg" factor=")[^"]+"', r'\g<1>57.0"', text)
-    structure.write_text(wrong)
-    with pytest.raises(scenario_mod.ScenarioError, match="LinearTransformation 'to_ship_delta_cmd_deg'.*57.0"):
-        osp.load(structure)
+    other = re.sub(r'(name="to_ship_delta_cmd_deg" factor=")[^"]+"', r'\g<1>57.0"', text)
+    structure.write_text(other)
+    sc = osp.load(structure)
+    connection = next(c for c in sc.connections if c.target == "ship.delta_cmd_deg")
+    assert connection.gain == pytest.approx(57.0 / (180.0 / np.pi), rel=1e-15) and connection.offset == 0.0
+    link = next(x for x in system_mod.build(sc).links if x.target.variable.name == "delta_cmd_deg")
+    assert (link.convert.factor, link.convert.offset) == (57.0, 0.0)
     root = ET.fromstring(text)  # the same link as a plain VariableConnection: rad copied into deg
     for element in root.findall("s:Connections/s:SignalConnection", NS):
         if element.find("s:Signal", NS).get("function") == "to_ship_delta_cmd_deg":
