@@ -10,7 +10,8 @@ An exported folder holds:
   steering step and the t0 events); Connections: VariableGroupConnection where typed
   groups of both ends match one to one, VariableConnection otherwise, and a
   ``Functions/LinearTransformation`` with two SignalConnections where units are
-  converted. Elements are written in the order of the OSP-IS 0.1 schema (osp-validator's
+  converted or a connection has a gain or an offset (a sum of outputs is refused).
+  Elements are written in the order of the OSP-IS 0.1 schema (osp-validator's
   ``OspSystemStructure.xsd``: its Connections is a sequence). ``EndTime`` is not in that
   schema; libcosim's own schema (0.1.1, embedded in libcosim, same version attribute
   "0.1") has it: without it the stop time would be lost.

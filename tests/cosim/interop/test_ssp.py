@@ -161,3 +161,18 @@ def test_unpacked_archives_do_not_outlive_their_use(fmus, tmp_path, monkeypatch)
     assert not folder.exists()
     kept = ssp.load(archive, work_dir=tmp_path / "work")  # the caller's folder is kept
     assert Path(kept.components["ship"].fmu).is_file() and (tmp_path / "work" / "SystemStructure.ssd").is_file()
+
+
+def test_nfad_export_refuses_the_summed_swap_with_the_reason_and_writes_nothing(fmus, tmp_path, capsys):
+    """swap_summed's 'the master adds the noise' sums two outputs into the autopilot's
+    input: SSP 1.0 and this OSP-IS export have no form for it (exit 2, the connection named)."""
+    variant = ["--variant", "the master adds the noise", "--fmus", str(fmus)]
+    assert cli.main(["export-ssp", "swap_summed", *variant, "--out", str(tmp_path / "s.ssp")]) == 2
+    err = capsys.readouterr().err
+    assert "connections[2] (ship.psi_deg + disturbances.heading_disturbance -> autopilot.heading_measured)" in err
+    assert "SSP 1.0 connects one output to each input connector and has no sum block" in err
+    assert cli.main(["export-osp", "swap_summed", *variant, "--out", str(tmp_path / "s_osp")]) == 2
+    assert "not the Sum function" in capsys.readouterr().err
+    assert not (tmp_path / "s.ssp").exists() and not (tmp_path / "s_osp" / "OspSystemStructure.xml").exists()
+    assert cli.main(["export-ssp", "swap_summed", "--variant", "the ship adds the noise", "--fmus", str(fmus),
+                     "--out", str(tmp_path / "ok.ssp")]) == 0  # the other variant has no sum

@@ -89,7 +89,9 @@ def test_libcosim_and_ecos_apply_the_exported_gain_and_offset_as_our_master_does
         assert deviation < 1e-10
     rows = step_ecos(ecospy.EcosSimulation(step_size=sc.step, ssp_path=str(tmp_path / f"{sc.name}.ssp")),
                      ["ship.psi_deg"], STOP, sc.step, ssp.PARAMETER_SET)
-    assert np.max(np.abs(rows[:, 0] - ours["ship.psi_deg"])) < 1e-9
+    deviation = np.max(np.abs(rows[:, 0] - ours["ship.psi_deg"]))
+    print(f"ecos (SSP): heading deviation {deviation:.3g} deg")
+    assert deviation < 1e-9
 
 
 def _edited(archive, tmp_path, edit):
