@@ -48,25 +48,28 @@ class Transformation:
 
 def as_gain_and_offset(convert, factor: float, offset: float) -> tuple[float, float]:
     """(gain, offset) of a connection whose conversion, gain * convert + offset (the
-    master's: cosim.core.system), is target = factor * source + offset. The gain is taken
-    among the floats nearest factor / convert.factor so that gain * convert.factor is
-    ``factor`` to the bit where one is (so an exported gain reads back exactly), the offset
-    likewise; otherwise the nearest (within a few ulps)."""
-    gain = _bit_exact(factor / convert.factor, lambda g: g * convert.factor == factor)
-    shift = _bit_exact(offset - gain * convert.offset, lambda o: gain * convert.offset + o == offset)
-    return gain, shift
+    master's: cosim.core.system), is target = factor * source + offset, to the bit where
+    such floats are near (so an exported gain and offset read back exactly): the gains
+    among the floats nearest factor / convert.factor for which gain * convert.factor is
+    ``factor`` (several where convert.factor < 1), each with the offsets nearest
+    offset - gain * convert.offset; otherwise the plain quotient and difference."""
+    guess = factor / convert.factor
+    gains = [g for g in _nearby(guess, 32) if g * convert.factor == factor] or [guess]
+    for gain in gains:
+        first = offset - gain * convert.offset
+        for shift in _nearby(first, 32):
+            if gain * convert.offset + shift == offset:
+                return gain, shift
+    return gains[0], offset - gains[0] * convert.offset
 
 
-def _bit_exact(guess: float, exact, ulps: int = 8) -> float:
-    below = above = guess
-    if exact(guess):
-        return guess
+def _nearby(x: float, ulps: int) -> list:
+    """x and the floats up to ``ulps`` steps either side of it, nearest first."""
+    found, below, above = [x], x, x
     for _ in range(ulps):
         below, above = math.nextafter(below, -math.inf), math.nextafter(above, math.inf)
-        for candidate in (below, above):
-            if exact(candidate):
-                return candidate
-    return guess
+        found += [below, above]
+    return found
 
 
 def read_transformations(data: dict, transforms: list, build) -> dict:
@@ -76,7 +79,10 @@ def read_transformations(data: dict, transforms: list, build) -> dict:
     -> the built system; returns link_conversions of the final system (a pair connected
     without the transformation too is missing from it: the caller names that)."""
     from ..errors import ScenarioError
-    derived = link_conversions(build(data))
+    system = build(data)
+    derived = link_conversions(system)
+    types = {(f"{l.source.component}.{l.source.variable.name}", f"{l.target.component}.{l.target.variable.name}"):
+             {l.source.variable.type, l.target.variable.type} for l in system.links}
     changed = False
     for t in transforms:
         convert = derived.get((t.source, t.target))
@@ -85,6 +91,10 @@ def read_transformations(data: dict, transforms: list, build) -> dict:
         if t.refused and not convert.identity:
             raise ScenarioError(f"{t.at}: {t.refused} (the conversion of the connectors' units: factor "
                                 f"{convert.factor}, offset {convert.offset}); refused")
+        if types[t.source, t.target] != {"Real"}:
+            raise ScenarioError(f"{t.at}: LinearTransformation factor {t.factor} offset {t.offset} between "
+                                f"{' and '.join(sorted(types[t.source, t.target]))} variables: this master scales "
+                                f"and shifts Real values only")
         gain, shift = as_gain_and_offset(convert, t.factor, t.offset)
         data["connections"][t.index].update(gain=gain, offset=shift)
         changed = True

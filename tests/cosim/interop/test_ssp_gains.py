@@ -134,3 +134,51 @@ def test_a_foreign_transformation_reads_as_a_gain_where_its_meaning_is_decided(f
                                             r"LinearTransformation factor 114.59.* without suppressUnitConversion.*"
                                             r"not decided"):
         ssp.load(doubled)
+
+
+
+def _fake_system(pairs):
+    """A built system as read_transformations sees it: links with typed ends and a conversion."""
+    from types import SimpleNamespace as NS
+
+    from cosim.core import units
+
+    def end(dotted, vtype):
+        component, name = dotted.split(".")
+        return NS(component=component, variable=NS(name=name, type=vtype))
+    return NS(links=[NS(source=end(a, vtype), target=end(b, vtype), convert=units.Conversion(*conversion))
+                     for a, b, vtype, conversion in pairs])
+
+
+def test_a_transformation_on_integer_values_is_refused_naming_it():
+    from cosim.interop._common import Transformation, read_transformations
+    system = _fake_system([("a.n", "b.n", "Integer", (1.0, 0.0))])
+    data = {"connections": [{"from": "a.n", "to": "b.n"}]}
+    with pytest.raises(ScenarioError, match=r"Connection a.n -> b.n: LinearTransformation factor 2.0 .*Integer"):
+        read_transformations(data, [Transformation(0, "a.n", "b.n", 2.0, 0.0, "x.ssd: Connection a.n -> b.n")],
+                             lambda d: system)
+    assert data["connections"][0] == {"from": "a.n", "to": "b.n"}
+
+
+def test_gains_read_back_to_the_bit_over_unit_conversions():
+    """For 100 000 seeded random gains and offsets on rad -> deg and deg -> rad (with and
+    without a unit offset), the exported factor and offset (gain * unit factor, gain * unit
+    offset + offset) give back a gain and offset whose conversion is the exported one to the
+    bit. Plain division and subtraction miss a few (measured: 3 of 100 000, all offsets)."""
+    import math
+    import random
+
+    from cosim.core import units
+    from cosim.interop._common import as_gain_and_offset
+    rng = random.Random(11)
+    misses, naive_misses, n = 0, 0, 100_000
+    for k in range(n):
+        unit = units.Conversion(180.0 / math.pi if k % 2 else math.pi / 180.0, 0.0 if k % 4 < 2 else 273.15)
+        gain, offset = rng.uniform(-10, 10), rng.uniform(-5, 5)
+        exported = (gain * unit.factor, gain * unit.offset + offset)
+        g, o = as_gain_and_offset(unit, *exported)
+        misses += (g * unit.factor, g * unit.offset + o) != exported
+        naive = exported[0] / unit.factor
+        naive_misses += (naive * unit.factor, naive * unit.offset + (exported[1] - naive * unit.offset)) != exported
+    print(f"bit-exact misses: {misses} of {n}; plain division: {naive_misses} of {n}")
+    assert misses == 0 and naive_misses > 0
