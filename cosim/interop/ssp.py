@@ -4,13 +4,20 @@ that this master runs SSPs: those it writes and those other tools write, see ``l
 An exported archive holds ``SystemStructure.ssd``, the FMUs under ``resources/``, one
 parameter set per component (``resources/<component>.ssv``, all named ``initial``:
 the parameters, the steering step and the t0 events), connections with a
-``ssc:LinearTransformation`` where units are converted (with
+``ssc:LinearTransformation`` where units are converted or a connection has a gain or an
+offset (factor and offset of the whole: gain * unit conversion + offset; with
 ``suppressUnitConversion="true"``: SSP 1.0 applies a transformation on top of the
 automatic unit conversion otherwise, so a unit-converting importer such as OMSimulator
-would convert twice; libcosim and ecos apply the transformation alone), and the OSP annotations
-``FixedStepAlgorithm`` (base step) and ``StepSizeHint`` (each component's step), so
-that multi-rate survives (when a slower component's outputs become visible is the
-engine's choice: docs/engines.md). Events after t0, conditional events, variants and
+would convert twice; libcosim and ecos apply the transformation alone), ``ssd:Units``
+for the connectors' units (from the FMUs' unitDefinitions), and the OSP annotations
+``FixedStepAlgorithm`` (base step) and, for a component whose step is not the base step,
+``StepSizeHint``, so that multi-rate survives (when a slower component's outputs become
+visible is the engine's choice: docs/engines.md). The SSD and the .ssv files validate
+against the SSP 1.0 XSDs (tests/cosim/interop/test_ssp_schema.py, with FMPy's copy).
+For OMSimulator's C++ importer, which refuses an ssd:Annotations in a Component and
+ssv:String values (measured; docs/engines.md), a single-rate export has no component
+annotations and a String parameter set to the FMU's own start value is not written; a
+sum of outputs has no SSP form and is refused on export with the reason. Events after t0, conditional events, variants and
 Gauss-Seidel have no SSP form and are listed as not exported (logging and metrics are
 the importer's business). Two different FMUs with the same file name are placed as
 ``resources/<component>.fmu``.
@@ -35,7 +42,7 @@ from ..core import system as system_mod
 from ..core.archive import extract
 from ..core.scenario import Scenario, from_dict
 from ..errors import ScenarioError
-from ._common import link_conversions, refuse_sums, same_conversion
+from ._common import Transformation, read_transformations, refuse_sums
 from ._xml import local, number
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -140,6 +147,7 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
     settings = initial_values(sys)
     files = {}
     places = fmu_places(sys, lambda component, file_name: f"{component}.fmu")
+    used_units: dict = {}  # connector unit -> the components whose connectors have it
     for name in sys.order:
         interface = sys.interfaces[name]
         fmu, place = places[name]
@@ -157,17 +165,25 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
                     continue
                 connector = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": var.name, "kind": kind})
                 attributes = {"unit": var.unit} if var.unit and var.type == "Real" else {}
+                if attributes:
+                    used_units.setdefault(var.unit, []).append(name)
                 ET.SubElement(connector, _q("ssc", var.type if var.type in _TYPES else "Real"), attributes)
-        if name in settings:
+        values = _written(settings.get(name, {}), interface)
+        if values:
             ssv = f"resources/{name}.ssv"
-            files[ssv] = _parameter_set(settings[name])
+            files[ssv] = _parameter_set(values)
             bindings = ET.SubElement(component, _q("ssd", "ParameterBindings"))
             ET.SubElement(bindings, _q("ssd", "ParameterBinding"), {"source": ssv})
-        annotations = ET.SubElement(component, _q("ssd", "Annotations"))
-        annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP})
-        ET.SubElement(annotation, _q("osp", "StepSizeHint"),
-                      {"value": repr(sys.multiples[name] * scenario.step)})
-    connections = ET.SubElement(system, _q("ssd", "Connections"))
+        if sys.multiples[name] != 1:
+            # only where the component's step is not the base step: OMSimulator's SSP importer
+            # refuses ssd:Annotations in a Component ('Unexpected tag "ssd:Annotations"', docs/engines.md),
+            # although SSP 1.0 allows them; libcosim steps a component without a hint at the base step
+            annotations = ET.SubElement(component, _q("ssd", "Annotations"))
+            annotation = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": OSP})
+            ET.SubElement(annotation, _q("osp", "StepSizeHint"),
+                          {"value": repr(sys.multiples[name] * scenario.step)})
+    if sys.links:  # SSP 1.0: an ssd:Connections holds at least one ssd:Connection
+        connections = ET.SubElement(system, _q("ssd", "Connections"))
     for link in sys.links:
         connection = ET.SubElement(connections, _q("ssd", "Connection"), {
             "startElement": link.source.component, "startConnector": link.source.variable.name,
@@ -176,6 +192,7 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
             connection.set("suppressUnitConversion", "true")
             ET.SubElement(connection, _q("ssc", "LinearTransformation"),
                           {"factor": repr(link.convert.factor), "offset": repr(link.convert.offset)})
+    _units(root, sys, used_units)
     experiment = ET.SubElement(root, _q("ssd", "DefaultExperiment"),
                                {"startTime": repr(scenario.start_time), "stopTime": repr(scenario.stop_time)})
     annotations = ET.SubElement(experiment, _q("ssd", "Annotations"))
@@ -191,6 +208,46 @@ def export(scenario: Scenario, fmus_folder, archive: Path) -> tuple[Path, list[s
             else:
                 z.writestr(arcname, content)
     return archive, skipped
+
+
+def _written(values: dict, interface) -> dict:
+    """The t0 values of one component as its .ssv holds them: all but a String equal to the
+    FMU's declared start (the FMU starts with it anyway). OMSimulator's SSP importer refuses
+    ssv:String, which SSP 1.0 allows (docs/engines.md): so a scenario that sets a String
+    parameter only to its default (course_change's mode = "nfad") gives it none."""
+    kept = {}
+    for variable, (vtype, value) in values.items():
+        var = interface.variables.get(variable)
+        if vtype == "String" and var is not None and var.start is not None and str(var.start) == str(value):
+            continue
+        kept[variable] = (vtype, value)
+    return kept
+
+
+def _units(root, sys, used: dict) -> None:
+    """ssd:Units (SSP 1.0 5.5) for the connectors' units, from the FMUs' unitDefinitions
+    (or the known units, for an FMU that names a unit without defining it), so that a
+    connector's unit refers to a definition in the SSD, as SSP 1.0 5.3.3 asks. A unit
+    without base units, or that two FMUs define differently, is left out (its connectors
+    keep the name)."""
+    from ..core.model_description import BASE_UNITS
+    from ..core.units import resolve
+    definitions = {}
+    for unit, components in used.items():
+        found = {resolve(unit, sys.interfaces[c].units) for c in dict.fromkeys(components)}
+        if len(found) == 1 and None not in found:
+            definitions[unit] = found.pop()
+    if not definitions:
+        return
+    units = ET.SubElement(root, _q("ssd", "Units"))
+    for name, definition in definitions.items():
+        unit = ET.SubElement(units, _q("ssc", "Unit"), {"name": name})
+        attributes = {b: str(e) for b, e in zip(BASE_UNITS, definition.exponents) if e}
+        if definition.factor != 1.0:
+            attributes["factor"] = repr(float(definition.factor))
+        if definition.offset != 0.0:
+            attributes["offset"] = repr(float(definition.offset))
+        ET.SubElement(unit, _q("ssc", "BaseUnit"), attributes)
 
 
 def _parameter_set(values: dict) -> str:
@@ -317,11 +374,14 @@ def load(archive, work_dir=None, output_visibility: str = "communication_point",
     application/x-fmu-sharedlibrary whose sources are relative URIs (``./``, ``%20``,
     ``file:`` allowed); ssd:Connectors (their units, resolved with ssd:Units, must agree
     with the FMU's; a connector unit stands for an FMU variable without one); connections
-    (an ssc:LinearTransformation, with or without suppressUnitConversion, must equal the
-    unit conversion the master derives, since this master converts by units only;
-    libcosim and ecos apply the transformation alone, which is how it is read; without
-    one, units are converted as SSP says, unless suppressUnitConversion, which is then
-    refused where the units differ); connections to the system's own output connectors
+    (an ssc:LinearTransformation equal to the unit conversion the master derives is that
+    conversion, with or without suppressUnitConversion, as libcosim and ecos apply it
+    alone; any other becomes the connection's gain and offset (``Connection.gain``,
+    ``offset``: target = factor * source + offset, what this module exports), with
+    suppressUnitConversion or between the same units, and is refused between different
+    units without it, where SSP 1.0 and those engines read it differently; without a
+    transformation, units are converted as SSP says, unless suppressUnitConversion, which
+    is then refused where the units differ); connections to the system's own output connectors
     (logged); parameter bindings (5.3.4) on components and on the system (hierarchical
     ``component.variable`` names, ``prefix``), from .ssv files (any namespace prefix) or
     inline, ssv Real (with ``unit``: converted), Integer, Boolean, String; the step from
@@ -521,22 +581,25 @@ def _load(archive: Path, work_dir, output_visibility: str, step: Optional[float]
         data["connections"].append(entry)
         suppress = _BOOLEAN.get(connection.get("suppressUnitConversion", "false").strip())
         transform = connection.find("ssc:LinearTransformation", NS)
+        index = len(data["connections"]) - 1
         if transform is not None:
-            transforms.append((source, target, number(transform.get("factor", "1"), f"{at}: factor"),
-                               number(transform.get("offset", "0"), f"{at}: offset"), at))
+            # with suppressUnitConversion (as this module writes) it replaces the unit conversion; without,
+            # SSP 1.0 applies it on top of one, libcosim and ecos alone: only the same units read alike
+            factor = number(transform.get("factor", "1"), f"{at}: factor")
+            offset = number(transform.get("offset", "0"), f"{at}: offset")
+            refused = None if suppress else (
+                f"LinearTransformation factor {factor} offset {offset} without suppressUnitConversion: SSP 1.0 "
+                f"applies it on top of the unit conversion, libcosim and ecos alone, so what it means is not "
+                f"decided (with suppressUnitConversion=\"true\" it replaces the conversion)")
+            transforms.append(Transformation(index, source, target, factor, offset, at, refused))
         elif suppress:
-            transforms.append((source, target, 1.0, 0.0, f"{at} (suppressUnitConversion, no transformation)"))
+            transforms.append(Transformation(index, source, target, 1.0, 0.0, f"{at} (suppressUnitConversion, no "
+                                             f"transformation)", "the value would be copied unconverted between "
+                                                                 "different units"))
     logged[:] = list(dict.fromkeys(logged))
-    scenario = from_dict(data, where)
-    built = system_mod.build(scenario)  # the master's own unit conversions
-    derived = link_conversions(built)
-    for source, target, factor, offset, at in transforms:
-        convert = derived[source, target]
-        if not same_conversion(convert, factor, offset):
-            raise ScenarioError(f"{at}: LinearTransformation factor {factor} offset {offset} differs from the "
-                                f"unit conversion of the connectors ({convert.factor}, {convert.offset}); "
-                                f"this master converts by units only")
-    return scenario
+    # a transformation that is not the unit conversion: the connection's gain and offset
+    read_transformations(data, transforms, lambda d: system_mod.build(from_dict(d, where)))
+    return from_dict(data, where)
 
 
 def _variable(interface, component: str, name: str, at: str):
