@@ -9,6 +9,8 @@ from .common import EXIT_BAD_INPUT, EXIT_OK, add_export_arguments, run_export
 # the library's choices, repeated so that `nfad --help` does not import pydantic and fmpy
 # (0.9 s instead of 0.2 s); tests/cosim/cli checks that they are the library's
 EXCHANGES = ("step_end", "feedthrough", "file")  # cosim container EXCHANGES
+BUILDERS = ("fmpy", "fmutool")  # cosim container BUILDERS
+FMI_VERSIONS = (2, 3)  # cosim fmucontainer FMI_VERSIONS
 
 
 def add_parsers(sub, root: Path) -> None:
@@ -21,19 +23,27 @@ def add_parsers(sub, root: Path) -> None:
                                             "(OspSystemStructure.xml, FMUs with OspModelDescriptions, LogConfig.xml)")
     add_export_arguments(exp, root, "the folder to write (default <scenario>_osp)")
     exp.set_defaults(func=cmd_export_osp)
-    p = sub.add_parser("export-container", help="write a scenario's closed loop as one FMI 2.0 co-simulation "
-                                                "container FMU (fmpy.container_fmu)")
+    p = sub.add_parser("export-container", help="write a scenario's closed loop as one co-simulation container "
+                                                "FMU (fmpy.container_fmu: FMI 2.0; fmu-manipulation-toolbox: "
+                                                "FMI 2.0 or 3.0)")
     add_export_arguments(p, root, "the .fmu file (default <scenario>_container.fmu)")
+    p.add_argument("--builder", choices=BUILDERS, default=None,
+                   help="who builds the container: fmpy (fmpy.container_fmu, FMI 2.0; the default) or fmutool "
+                        "(fmu-manipulation-toolbox's fmucontainer, FMI 2.0 or 3.0; the default with --fmi 3)")
+    p.add_argument("--fmi", type=int, choices=FMI_VERSIONS, default=None,
+                   help="FMI version of the container (default 2; 3 needs --builder fmutool)")
     p.add_argument("--input", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
                    help="expose this input (repeat; default: every input no connection feeds)")
     p.add_argument("--output", action="append", metavar="[NAME=]COMPONENT.VARIABLE",
                    help="expose this output (repeat; default: the scenario's logged variables)")
-    p.add_argument("--exchange", choices=EXCHANGES, default="step_end",
-                   help="order of the connection copies after each internal step: step_end (as this master "
-                        "and ecos: outputs as at the end of the step), feedthrough (outputs with direct "
-                        "feedthrough consistent with the inputs just copied), file (the scenario's order)")
+    p.add_argument("--exchange", choices=EXCHANGES, default=None,
+                   help="fmpy builder: order of the connection copies after each internal step: step_end (the "
+                        "default; as this master and ecos: outputs as at the end of the step), feedthrough "
+                        "(outputs with direct feedthrough consistent with the inputs just copied), file (the "
+                        "scenario's order)")
     p.add_argument("--parallel", action="store_true", help="step the components in parallel threads "
-                                                           "(parallelDoStep; not for pythonfmu FMUs)")
+                                                           "(fmpy's parallelDoStep, the toolbox's -mt; not for "
+                                                           "pythonfmu FMUs)")
     p.set_defaults(func=cmd_export_container)
     p = sub.add_parser("export-cross-check", help="write the FMUs in the FMI cross-check repository layout "
                                                   "(inputs, reference results, options, README) and validate it")
@@ -87,10 +97,25 @@ def _exposure(items):
 
 
 def cmd_export_container(args) -> int:
+    from ..errors import ContainerError
+    builder = args.builder or ("fmutool" if args.fmi == 3 else "fmpy")
+    if builder == "fmpy" and args.fmi == 3:
+        raise ContainerError("--fmi 3: fmpy's container_fmu writes FMI 2.0 containers only; "
+                             "use --builder fmutool (fmu-manipulation-toolbox) for FMI 3.0")
+    if builder == "fmutool" and args.exchange is not None:
+        raise ContainerError(f"--exchange {args.exchange}: is an option of fmpy's container runtime; "
+                             f"fmu-manipulation-toolbox's copies every link at once (Jacobi), or in the "
+                             f"scenario's order for algorithm 'gauss_seidel'")
+    if builder == "fmutool":
+        from ..interop import fmucontainer
+        return run_export(args, lambda scenario, fmus, out: fmucontainer.export(
+            scenario, fmus, out, inputs=_exposure(args.input), outputs=_exposure(args.output),
+            fmi=args.fmi or 2, threads=args.parallel), "{name}_container.fmu",
+            hint=lambda fmu: f"FMI {args.fmi or 2}.0, fmu-manipulation-toolbox")
     from ..interop import container
     return run_export(args, lambda scenario, fmus, out: container.export(
         scenario, fmus, out, inputs=_exposure(args.input), outputs=_exposure(args.output),
-        parallel_do_step=args.parallel, exchange=args.exchange), "{name}_container.fmu")
+        parallel_do_step=args.parallel, exchange=args.exchange or "step_end"), "{name}_container.fmu")
 
 
 def cmd_export_cross_check(args) -> int:

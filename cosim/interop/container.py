@@ -94,8 +94,13 @@ def _start_text(vtype: str, value) -> Optional[str]:
     return str(value)
 
 
-def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None):
-    """Check that ``scenario`` fits a container; return (system, [Exposed], skipped)."""
+def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None,
+         sequential: bool = False):
+    """Check that ``scenario`` fits a container; return (system, [Exposed], skipped).
+
+    ``sequential``: the container's runtime can step its components one after the other
+    in ``order``, each with the outputs the earlier ones just computed (single-rate
+    Gauss-Seidel: fmu-manipulation-toolbox's sequential mode); fmpy's cannot."""
     from ..core import system as system_mod
     sys = system_mod.build(scenario, fmus_folder)
     source = str(scenario.source or scenario.name)
@@ -119,9 +124,10 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
             problems.append(f"{source}: components.{name}.step {m * scenario.step:g} s differs from the base "
                             f"step {scenario.step:g} s; a container FMU steps every component with one fixed "
                             f"step (no multi-rate)")
-    if scenario.algorithm != "jacobi":
-        problems.append(f"{source}: algorithm {scenario.algorithm!r}: a container FMU couples its components "
-                        f"Jacobi-like only (all step, then all connections are copied)")
+    if scenario.algorithm != "jacobi" and not sequential:
+        problems.append(f"{source}: algorithm {scenario.algorithm!r}: fmpy's container FMU couples its components "
+                        f"Jacobi-like only (all step, then all connections are copied); fmu-manipulation-toolbox's "
+                        f"steps them in order (nfad export-container --builder fmutool)")
     if scenario.start_time != 0.0:
         problems.append(f"{source}: start_time {scenario.start_time:g}: the container runtime's clock starts at 0 "
                         f"(fmi2SetupExperiment's startTime is ignored by it)")
@@ -213,6 +219,7 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
 
 
 EXCHANGES = ("step_end", "feedthrough", "file")
+BUILDERS = ("fmpy", "fmutool")  # export (here) and fmucontainer.export (fmu-manipulation-toolbox)
 
 
 def _feeds_through(md, output: str) -> Optional[set]:
@@ -418,11 +425,32 @@ def read_configuration(container_fmu) -> dict:
         return json.loads(z.read(CONTAINER_JSON))
 
 
+TOOLBOX_TXT = "resources/container.txt"  # fmu-manipulation-toolbox's runtime configuration
+
+
+def fixed_step(container_fmu) -> float:
+    """The internal step of a container FMU, fmpy's (container.json) or fmu-manipulation-
+    toolbox's (container.txt: the line after '# Internal time step in seconds')."""
+    with zipfile.ZipFile(container_fmu) as z:
+        names = set(z.namelist())
+        if CONTAINER_JSON in names:
+            return float(json.loads(z.read(CONTAINER_JSON))["fixedStepSize"])
+        if TOOLBOX_TXT in names:
+            lines = z.read(TOOLBOX_TXT).decode().splitlines()
+            marker = "# Internal time step in seconds"
+            if marker in lines:
+                return float(lines[lines.index(marker) + 1])
+    raise ValueError(f"{container_fmu}: not a container FMU of fmpy ({CONTAINER_JSON}) or of "
+                     f"fmu-manipulation-toolbox ({TOOLBOX_TXT})")
+
+
 # ---------------------------------------------------------------------- running a container
+NUMERIC_TYPES = ("Real", "Integer", "Boolean", "Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32",
+                 "UInt32", "Int64", "UInt64")  # FMI 2 and FMI 3 variable types read as numbers
 def _signals(container_fmu, names):
     import fmpy
     md = fmpy.read_model_description(str(container_fmu))
-    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
+    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type in NUMERIC_TYPES]
     if names is None:
         return md, [v.name for v in outputs]
     known = {v.name for v in md.modelVariables}
@@ -440,7 +468,7 @@ def _experiment(container_fmu, md, stop_time, step):
     e = md.defaultExperiment
     stop = float(stop_time if stop_time is not None else e.stopTime)
     h = float(step if step is not None else e.stepSize)
-    fixed = float(read_configuration(container_fmu)["fixedStepSize"])
+    fixed = fixed_step(container_fmu)
     if not h > 0 or abs(h / fixed - round(h / fixed)) > 1e-9 * max(1.0, h / fixed) or round(h / fixed) < 1:
         raise ValueError(f"{container_fmu}: host step {h} s is not a whole number of the container's "
                          f"fixed internal step {fixed} s")
