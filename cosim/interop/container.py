@@ -95,12 +95,14 @@ def _start_text(vtype: str, value) -> Optional[str]:
 
 
 def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None,
-         sequential: bool = False):
+         sequential: bool = False, any_start_time: bool = False):
     """Check that ``scenario`` fits a container; return (system, [Exposed], skipped).
 
     ``sequential``: the container's runtime can step its components one after the other
     in ``order``, each with the outputs the earlier ones just computed (single-rate
-    Gauss-Seidel: fmu-manipulation-toolbox's sequential mode); fmpy's cannot."""
+    Gauss-Seidel: fmu-manipulation-toolbox's sequential mode); fmpy's cannot.
+    ``any_start_time``: the runtime's clock starts at the host's start time (the toolbox's
+    does; fmpy's starts at 0 whatever fmi2SetupExperiment says)."""
     from ..core import system as system_mod
     sys = system_mod.build(scenario, fmus_folder)
     source = str(scenario.source or scenario.name)
@@ -128,9 +130,10 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
         problems.append(f"{source}: algorithm {scenario.algorithm!r}: fmpy's container FMU couples its components "
                         f"Jacobi-like only (all step, then all connections are copied); fmu-manipulation-toolbox's "
                         f"steps them in order (nfad export-container --builder fmutool)")
-    if scenario.start_time != 0.0:
-        problems.append(f"{source}: start_time {scenario.start_time:g}: the container runtime's clock starts at 0 "
-                        f"(fmi2SetupExperiment's startTime is ignored by it)")
+    if scenario.start_time != 0.0 and not any_start_time:
+        problems.append(f"{source}: start_time {scenario.start_time:g}: fmpy's container runtime's clock starts at 0 "
+                        f"(fmi2SetupExperiment's startTime is ignored by it); fmu-manipulation-toolbox's starts "
+                        f"at the start time (nfad export-container --builder fmutool)")
     if any(tick > 0 for tick, _ in sys.events):
         skipped.append("events after t0 (a container FMU has no time events; replay those on exposed inputs "
                        "as the host's input signals)")
@@ -466,16 +469,18 @@ def _experiment(container_fmu, md, stop_time, step):
     (a host step that is not a whole number of them makes every doStep fail; ecos would
     not even say so and go on returning the initial values)."""
     e = md.defaultExperiment
+    start = float(e.startTime) if e is not None and e.startTime is not None else 0.0
     stop = float(stop_time if stop_time is not None else e.stopTime)
     h = float(step if step is not None else e.stepSize)
     fixed = fixed_step(container_fmu)
     if not h > 0 or abs(h / fixed - round(h / fixed)) > 1e-9 * max(1.0, h / fixed) or round(h / fixed) < 1:
         raise ValueError(f"{container_fmu}: host step {h} s is not a whole number of the container's "
                          f"fixed internal step {fixed} s")
-    ticks = round(stop / h)
-    if ticks < 1 or abs(ticks * h - stop) > 1e-9 * max(1.0, stop):
-        raise ValueError(f"{container_fmu}: stop time {stop} s is not a whole number of host steps of {h} s")
-    return stop, h, ticks
+    ticks = round((stop - start) / h)
+    if ticks < 1 or abs(start + ticks * h - stop) > 1e-9 * max(1.0, abs(stop)):
+        raise ValueError(f"{container_fmu}: stop time {stop} s is not the start time {start} s plus a whole "
+                         f"number of host steps of {h} s")
+    return start, stop, h, ticks
 
 
 def run_in_fmpy(container_fmu, stop_time: Optional[float] = None, step: Optional[float] = None,
@@ -486,8 +491,8 @@ def run_in_fmpy(container_fmu, stop_time: Optional[float] = None, step: Optional
     import fmpy
     import numpy as np
     md, names = _signals(container_fmu, outputs)
-    stop, h, _ = _experiment(container_fmu, md, stop_time, step)
-    result = fmpy.simulate_fmu(str(container_fmu), start_time=0.0, stop_time=stop, output_interval=h,
+    start, stop, h, _ = _experiment(container_fmu, md, stop_time, step)
+    result = fmpy.simulate_fmu(str(container_fmu), start_time=start, stop_time=stop, output_interval=h,
                                step_size=h, output=names, start_values=start_values or {}, validate=False)
     return {"time": np.asarray(result["time"], dtype=float),
             **{n: np.asarray(result[n], dtype=float) for n in names}}
@@ -500,7 +505,9 @@ def run_in_ecos(container_fmu, stop_time: Optional[float] = None, step: Optional
     import ecospy
     import numpy as np
     md, names = _signals(container_fmu, outputs)
-    stop, h, ticks = _experiment(container_fmu, md, stop_time, step)
+    start, stop, h, ticks = _experiment(container_fmu, md, stop_time, step)
+    if start != 0.0:
+        raise ValueError(f"{container_fmu}: starts at {start} s; run_in_ecos runs containers from 0 (use run_in_fmpy)")
     structure = ecospy.EcosSimulationStructure()
     structure.add_model("container", str(container_fmu), h)
     parameter_set = None
@@ -536,18 +543,25 @@ def run(container_fmu, engine: str = "fmpy", **options) -> dict:
     return ENGINES[engine](container_fmu, **options)
 
 
-def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, **export_options) -> dict:
+def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, builder: str = "fmpy",
+                 **export_options) -> dict:
     """Export ``scenario`` as a container (to ``fmu``, default a temporary file) and run it
     to its stop time at its base step in ``engine``: the container as one more engine
-    beside this master (same column names as the master's CSV for the default outputs)."""
+    beside this master (same column names as the master's CSV for the default outputs).
+    ``builder``: "fmpy" (export here) or "fmutool" (fmucontainer.export; ``fmi=3`` for FMI 3.0)."""
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
+    if builder not in BUILDERS:
+        raise ValueError(f"unknown builder {builder!r} (known: {', '.join(BUILDERS)})")
+    write = export
+    if builder == "fmutool":
+        from .fmucontainer import export as write
     work = None
     if fmu is None:
         work = Path(tempfile.mkdtemp(prefix="cosim_container_run_"))
         fmu = work / f"{scenario.name}.fmu"
     try:
-        export(scenario, fmus_folder, fmu, **export_options)
+        write(scenario, fmus_folder, fmu, **export_options)
         return run(fmu, engine, stop_time=scenario.stop_time, step=scenario.step)
     finally:
         if work is not None:

@@ -15,6 +15,11 @@ connections (the toolbox's LINK rules), the scenario's parameters and the steeri
 them on the component before and after fmi2EnterInitializationMode), the t0 events and
 the exposed inputs (container inputs, start = the t0 value), the exposed outputs
 (default: the logged outputs). Container variables are named ``component.variable``.
+The scenario's values win over a host's value set before initialization: the toolbox's
+runtime sets them on the components in fmi2SetupExperiment, and again for inputs in
+fmi2EnterInitializationMode (FMI 3.0: both in fmi3EnterInitializationMode); an FMI 2.0
+parameter set after fmi2SetupExperiment, and any input set while stepping, reach their
+component (measured: tests/cosim/interop/test_container_fmutool.py).
 The value a link carries is a local variable of the container, named
 ``links.<component>.<output>`` (the toolbox names it ``<component>.<output>``, which is
 the container output's name when that output is also exposed: two variables of one name).
@@ -34,7 +39,8 @@ initialization mode, their outputs are propagated along the links in topological
 
 What it cannot express, refused with the connection or component named (``plan``):
 unit conversions (values are copied unchanged; the toolbox converts types only),
-signal blocks, multi-rate, a start time other than 0. Not exported (listed): events
+signal blocks, multi-rate. A start time other than 0 is kept (the toolbox's clock starts
+at the host's start time; fmpy's starts at 0). Not exported (listed): events
 after t0, conditional events, variants, metrics. In an FMI 3.0 container a Boolean
 variable of an FMI 2.0 FMU cannot be exposed (the toolbox's documented limit): a
 Boolean parameter the scenario sets is set inside the container, not exposed (listed).
@@ -92,7 +98,7 @@ def export(scenario: Scenario, fmus_folder, out, inputs: Exposure = None, output
     if sequential and threads:
         raise ContainerError(f"{source}: algorithm 'gauss_seidel' steps the components one after the other: "
                              f"it cannot also step them in parallel threads")
-    sys, exposed, skipped = plan(scenario, fmus_folder, inputs, outputs, sequential=sequential)
+    sys, exposed, skipped = plan(scenario, fmus_folder, inputs, outputs, sequential=sequential, any_start_time=True)
     out = Path(out)
     if any(out.resolve() == Path(sys.interfaces[n].path).resolve() for n in sys.order):
         raise ContainerError(f"{out}: is the FMU of a component; write the container elsewhere")

@@ -212,6 +212,23 @@ def test_a_boolean_parameter_is_set_inside_an_fmi3_container_and_exposed_in_an_f
     assert not any("current_moment_in_rudder" in s for s in skipped2)
 
 
+def test_a_scenario_that_starts_later_runs_in_the_toolbox_container_as_in_our_master(fmus, tmp_path):
+    """The toolbox's clock starts at the host's start time (fmpy's container starts at 0
+    whatever fmi2SetupExperiment says, so that export refuses it)."""
+    late = course_change(160.0, start_time=100.0,
+                         events=[{"time": 100.0, "set": {"autopilot.heading_setpoint": {"value": 50.0, "unit": "deg"}}}])
+    ours = master(late, fmus, tmp_path / "master")
+    fmu, _ = fmucontainer.export(late, fmus, tmp_path / "late.fmu", fmi=3)
+    assert float(read_model_description(str(fmu)).defaultExperiment.startTime) == 100.0
+    theirs = container.run_in_fmpy(fmu)
+    assert theirs["time"][0] == 100.0 and len(theirs["time"]) == 601
+    assert_equal_to_master(theirs, ours, "start at 100 s, FMI 3")
+    with pytest.raises(container.ContainerError, match="start_time 100: fmpy's container runtime's clock starts at 0"):
+        container.export(late, fmus, tmp_path / "fmpy.fmu")
+    signals = container.run_scenario(late, fmus, builder="fmutool", fmi=2)
+    assert np.array_equal(signals["ship.heading"], theirs["ship.heading"])
+
+
 def test_what_the_toolbox_container_cannot_express_is_refused_by_name(fmus, tmp_path):
     swap = scenario_mod.load(REPO / "scenarios" / "swap.toml")
     c_ship = swap.with_variant(next(v for v in swap.variants if v.label == "C ship"))
@@ -226,9 +243,6 @@ def test_what_the_toolbox_container_cannot_express_is_refused_by_name(fmus, tmp_
     multi = course_change(20.0, **{"components/autopilot/step": 0.5})
     with pytest.raises(container.ContainerError, match=r"components.autopilot.step 0.5 s differs from the base step"):
         fmucontainer.export(multi, fmus, tmp_path / "x.fmu", fmi=3)
-    late = course_change(20.0, start_time=5.0, events=[{"time": 5.0, "set": {"autopilot.heading_setpoint": 0.5}}])
-    with pytest.raises(container.ContainerError, match="start_time 5"):
-        fmucontainer.export(late, fmus, tmp_path / "x.fmu", fmi=2)
     gauss = course_change(20.0, algorithm="gauss_seidel")
     with pytest.raises(container.ContainerError, match="cannot also step them in parallel threads"):
         fmucontainer.export(gauss, fmus, tmp_path / "x.fmu", fmi=2, threads=True)
