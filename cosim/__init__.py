@@ -15,7 +15,8 @@ party's are treated exactly the same way. One folder per concept; imports point 
               ITTC measures), ``evaluate`` (the scenario's metrics, ``metrics.json``),
               ``plots``, ``tables``. No FMI.
 ``interop``   other formats and tools: ``ssp`` (SSP 1.0), ``osp`` (OSP-IS), ``container``
-              (one container FMU, and running it in fmpy or ecos), ``cross_check`` (the FMI
+              (one container FMU, and running it in fmpy or ecos), ``fmucontainer`` (the same
+              built by fmu-manipulation-toolbox, FMI 2.0 or 3.0), ``cross_check`` (the FMI
               cross-check layout), ``engines`` (our scenarios run in ecos, libcosim and as a
               container, and their deviations from this master); ``_xml``, ``_common``
               are the readers' shared helpers. Never imports ``analysis``.

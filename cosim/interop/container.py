@@ -80,7 +80,8 @@ def _exposure(spec: Exposure, default: list[str]) -> dict[str, str]:
     return {d: d for d in spec}
 
 
-def _start_text(vtype: str, value) -> Optional[str]:
+def start_text(vtype: str, value) -> Optional[str]:
+    """A start value as modelDescription text (also what fmu-manipulation-toolbox's start rules read)."""
     if value is None:
         return None
     if vtype == "Boolean":
@@ -345,10 +346,10 @@ def _build(scenario, sys, exposed, skipped, out: Path, work: Path, parallel_do_s
         if x.causality == "parameter":
             mv.variability = v.variability if v.variability in ("fixed", "tunable") else "fixed"
             mv.initial = "exact"
-            mv.start = _start_text(v.type, x.start)
+            mv.start = start_text(v.type, x.start)
         elif x.causality == "input":
             mv.variability = v.variability if v.variability in ("continuous", "discrete") else "continuous"
-            mv.start = _start_text(v.type, x.start if x.start is not None else v.start)
+            mv.start = start_text(v.type, x.start if x.start is not None else v.start)
         else:
             mv.variability = v.variability
             mv.initial = "calculated"

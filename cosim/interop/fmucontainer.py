@@ -59,29 +59,13 @@ import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
-from typing import Optional
 
 from ..core.scenario import Scenario
 from ..errors import ContainerError
-from .container import TOOLBOX_TXT, Exposure, plan
+from .container import TOOLBOX_TXT, Exposure, plan, start_text
 
 FMI_VERSIONS = (2, 3)
 LINK_PREFIX = "links."  # the container's local variable of each link: links.<component>.<output>
-
-
-def _start_text(vtype: str, value) -> Optional[str]:
-    """A start value as the toolbox's add_start_value reads it."""
-    if value is None:
-        return None
-    if vtype == "Boolean":
-        if isinstance(value, str):
-            return "true" if value.lower() in ("true", "1") else "false"
-        return "true" if value else "false"
-    if vtype == "Real":
-        return repr(float(value))
-    if vtype in ("Integer", "Enumeration"):
-        return str(int(value))
-    return str(value)
 
 
 def export(scenario: Scenario, fmus_folder, out, inputs: Exposure = None, outputs: Exposure = None,
@@ -147,7 +131,7 @@ def _build(scenario, sys, exposed, skipped, out: Path, work: Path, fmi: int, thr
                 if x.causality == "output":
                     c.add_output(fmu, var.name, x.name)
                     continue
-                start = _start_text(var.type, x.start)
+                start = start_text(var.type, x.start)
                 if fmi == 3 and var.type == "Boolean":  # the toolbox cannot expose an FMI 2 Boolean in FMI 3
                     if start is not None:
                         c.add_start_value(fmu, var.name, start)
