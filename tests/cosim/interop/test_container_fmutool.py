@@ -165,6 +165,18 @@ def test_a_hosts_values_reach_the_components_where_the_toolbox_runtime_lets_them
     assert driven["ship.heading"][-1] < base["ship.heading"][-1] - math.radians(15.0)
 
 
+def test_the_toolbox_multi_threaded_mode_runs_the_loop_bit_for_bit_alike(runs, fmus, tmp_path):
+    """One thread per component (the toolbox's -mt): our pythonfmu FMUs call into Python
+    under its GIL; measured 3 of 3 runs of 300 s and 5 of 5 of this test identical."""
+    fmu, _ = fmucontainer.export(runs["scenario"].model_copy(update={"stop_time": 60.0}), fmus,
+                                 tmp_path / "mt.fmu", fmi=3, threads=True)
+    lines = fmucontainer.read_configuration(fmu)
+    assert lines[lines.index("# Container flags <MT> <Profiling> <Sequential>") + 1] == "1 0 0"
+    threaded = container.run_in_fmpy(fmu)
+    for name in threaded:
+        assert np.array_equal(threaded[name], runs["fmpy"][3][name][:601]), name
+
+
 @pytest.mark.parametrize("order", [["disturbances", "ship", "autopilot"], ["autopilot", "ship", "disturbances"]])
 def test_gauss_seidel_is_the_toolbox_sequential_mode_and_equals_our_master(fmus, tmp_path, order, runs):
     sc = course_change(60.0, algorithm="gauss_seidel", order=order)
