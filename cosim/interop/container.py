@@ -544,19 +544,16 @@ def run(container_fmu, engine: str = "fmpy", **options) -> dict:
     return ENGINES[engine](container_fmu, **options)
 
 
-def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, builder: str = "fmpy",
+def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, write=None,
                  **export_options) -> dict:
     """Export ``scenario`` as a container (to ``fmu``, default a temporary file) and run it
     to its stop time at its base step in ``engine``: the container as one more engine
     beside this master (same column names as the master's CSV for the default outputs).
-    ``builder``: "fmpy" (export here) or "fmutool" (fmucontainer.export; ``fmi=3`` for FMI 3.0)."""
+    ``write``: the exporter (default ``export``, fmpy's; fmucontainer.run_scenario passes
+    fmu-manipulation-toolbox's)."""
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
-    if builder not in BUILDERS:
-        raise ValueError(f"unknown builder {builder!r} (known: {', '.join(BUILDERS)})")
-    write = export
-    if builder == "fmutool":
-        from .fmucontainer import export as write
+    write = write or export
     work = None
     if fmu is None:
         work = Path(tempfile.mkdtemp(prefix="cosim_container_run_"))

@@ -62,6 +62,7 @@ from pathlib import Path
 
 from ..core.scenario import Scenario
 from ..errors import ContainerError
+from . import container
 from .container import TOOLBOX_TXT, Exposure, plan, start_text
 
 FMI_VERSIONS = (2, 3)
@@ -223,3 +224,10 @@ def read_configuration(container_fmu) -> list[str]:
     """The lines of the toolbox runtime's resources/container.txt."""
     with zipfile.ZipFile(container_fmu) as z:
         return z.read(TOOLBOX_TXT).decode().splitlines()
+
+
+def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, fmi: int = 2,
+                 **export_options) -> dict:
+    """container.run_scenario with this builder: export (FMI ``fmi``) and run in ``engine``."""
+    return container.run_scenario(scenario, fmus_folder, engine=engine, fmu=fmu, write=export, fmi=fmi,
+                                  **export_options)

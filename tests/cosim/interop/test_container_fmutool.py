@@ -237,7 +237,7 @@ def test_a_scenario_that_starts_later_runs_in_the_toolbox_container_as_in_our_ma
     assert_equal_to_master(theirs, ours, "start at 100 s, FMI 3")
     with pytest.raises(container.ContainerError, match="start_time 100: fmpy's container runtime's clock starts at 0"):
         container.export(late, fmus, tmp_path / "fmpy.fmu")
-    signals = container.run_scenario(late, fmus, builder="fmutool", fmi=2)
+    signals = fmucontainer.run_scenario(late, fmus, fmi=2)
     assert np.array_equal(signals["ship.heading"], theirs["ship.heading"])
 
 
