@@ -80,7 +80,8 @@ def _exposure(spec: Exposure, default: list[str]) -> dict[str, str]:
     return {d: d for d in spec}
 
 
-def _start_text(vtype: str, value) -> Optional[str]:
+def start_text(vtype: str, value) -> Optional[str]:
+    """A start value as modelDescription text (also what fmu-manipulation-toolbox's start rules read)."""
     if value is None:
         return None
     if vtype == "Boolean":
@@ -94,8 +95,15 @@ def _start_text(vtype: str, value) -> Optional[str]:
     return str(value)
 
 
-def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None):
-    """Check that ``scenario`` fits a container; return (system, [Exposed], skipped)."""
+def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs: Exposure = None,
+         sequential: bool = False, any_start_time: bool = False):
+    """Check that ``scenario`` fits a container; return (system, [Exposed], skipped).
+
+    ``sequential``: the container's runtime can step its components one after the other
+    in ``order``, each with the outputs the earlier ones just computed (single-rate
+    Gauss-Seidel: fmu-manipulation-toolbox's sequential mode); fmpy's cannot.
+    ``any_start_time``: the runtime's clock starts at the host's start time (the toolbox's
+    does; fmpy's starts at 0 whatever fmi2SetupExperiment says)."""
     from ..core import system as system_mod
     sys = system_mod.build(scenario, fmus_folder)
     source = str(scenario.source or scenario.name)
@@ -119,12 +127,14 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
             problems.append(f"{source}: components.{name}.step {m * scenario.step:g} s differs from the base "
                             f"step {scenario.step:g} s; a container FMU steps every component with one fixed "
                             f"step (no multi-rate)")
-    if scenario.algorithm != "jacobi":
-        problems.append(f"{source}: algorithm {scenario.algorithm!r}: a container FMU couples its components "
-                        f"Jacobi-like only (all step, then all connections are copied)")
-    if scenario.start_time != 0.0:
-        problems.append(f"{source}: start_time {scenario.start_time:g}: the container runtime's clock starts at 0 "
-                        f"(fmi2SetupExperiment's startTime is ignored by it)")
+    if scenario.algorithm != "jacobi" and not sequential:
+        problems.append(f"{source}: algorithm {scenario.algorithm!r}: fmpy's container FMU couples its components "
+                        f"Jacobi-like only (all step, then all connections are copied); fmu-manipulation-toolbox's "
+                        f"steps them in order (nfad export-container --builder fmutool)")
+    if scenario.start_time != 0.0 and not any_start_time:
+        problems.append(f"{source}: start_time {scenario.start_time:g}: fmpy's container runtime's clock starts at 0 "
+                        f"(fmi2SetupExperiment's startTime is ignored by it); fmu-manipulation-toolbox's starts "
+                        f"at the start time (nfad export-container --builder fmutool)")
     if any(tick > 0 for tick, _ in sys.events):
         skipped.append("events after t0 (a container FMU has no time events; replay those on exposed inputs "
                        "as the host's input signals)")
@@ -213,6 +223,7 @@ def plan(scenario: Scenario, fmus_folder=None, inputs: Exposure = None, outputs:
 
 
 EXCHANGES = ("step_end", "feedthrough", "file")
+BUILDERS = ("fmpy", "fmutool")  # export (here) and fmucontainer.export (fmu-manipulation-toolbox)
 
 
 def _feeds_through(md, output: str) -> Optional[set]:
@@ -335,10 +346,10 @@ def _build(scenario, sys, exposed, skipped, out: Path, work: Path, parallel_do_s
         if x.causality == "parameter":
             mv.variability = v.variability if v.variability in ("fixed", "tunable") else "fixed"
             mv.initial = "exact"
-            mv.start = _start_text(v.type, x.start)
+            mv.start = start_text(v.type, x.start)
         elif x.causality == "input":
             mv.variability = v.variability if v.variability in ("continuous", "discrete") else "continuous"
-            mv.start = _start_text(v.type, x.start if x.start is not None else v.start)
+            mv.start = start_text(v.type, x.start if x.start is not None else v.start)
         else:
             mv.variability = v.variability
             mv.initial = "calculated"
@@ -418,11 +429,32 @@ def read_configuration(container_fmu) -> dict:
         return json.loads(z.read(CONTAINER_JSON))
 
 
+TOOLBOX_TXT = "resources/container.txt"  # fmu-manipulation-toolbox's runtime configuration
+
+
+def fixed_step(container_fmu) -> float:
+    """The internal step of a container FMU, fmpy's (container.json) or fmu-manipulation-
+    toolbox's (container.txt: the line after '# Internal time step in seconds')."""
+    with zipfile.ZipFile(container_fmu) as z:
+        names = set(z.namelist())
+        if CONTAINER_JSON in names:
+            return float(json.loads(z.read(CONTAINER_JSON))["fixedStepSize"])
+        if TOOLBOX_TXT in names:
+            lines = z.read(TOOLBOX_TXT).decode().splitlines()
+            marker = "# Internal time step in seconds"
+            if marker in lines:
+                return float(lines[lines.index(marker) + 1])
+    raise ValueError(f"{container_fmu}: not a container FMU of fmpy ({CONTAINER_JSON}) or of "
+                     f"fmu-manipulation-toolbox ({TOOLBOX_TXT})")
+
+
 # ---------------------------------------------------------------------- running a container
+NUMERIC_TYPES = ("Real", "Integer", "Boolean", "Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32",
+                 "UInt32", "Int64", "UInt64")  # FMI 2 and FMI 3 variable types read as numbers
 def _signals(container_fmu, names):
     import fmpy
     md = fmpy.read_model_description(str(container_fmu))
-    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
+    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type in NUMERIC_TYPES]
     if names is None:
         return md, [v.name for v in outputs]
     known = {v.name for v in md.modelVariables}
@@ -438,16 +470,18 @@ def _experiment(container_fmu, md, stop_time, step):
     (a host step that is not a whole number of them makes every doStep fail; ecos would
     not even say so and go on returning the initial values)."""
     e = md.defaultExperiment
+    start = float(e.startTime) if e is not None and e.startTime is not None else 0.0
     stop = float(stop_time if stop_time is not None else e.stopTime)
     h = float(step if step is not None else e.stepSize)
-    fixed = float(read_configuration(container_fmu)["fixedStepSize"])
+    fixed = fixed_step(container_fmu)
     if not h > 0 or abs(h / fixed - round(h / fixed)) > 1e-9 * max(1.0, h / fixed) or round(h / fixed) < 1:
         raise ValueError(f"{container_fmu}: host step {h} s is not a whole number of the container's "
                          f"fixed internal step {fixed} s")
-    ticks = round(stop / h)
-    if ticks < 1 or abs(ticks * h - stop) > 1e-9 * max(1.0, stop):
-        raise ValueError(f"{container_fmu}: stop time {stop} s is not a whole number of host steps of {h} s")
-    return stop, h, ticks
+    ticks = round((stop - start) / h)
+    if ticks < 1 or abs(start + ticks * h - stop) > 1e-9 * max(1.0, abs(stop)):
+        raise ValueError(f"{container_fmu}: stop time {stop} s is not the start time {start} s plus a whole "
+                         f"number of host steps of {h} s")
+    return start, stop, h, ticks
 
 
 def run_in_fmpy(container_fmu, stop_time: Optional[float] = None, step: Optional[float] = None,
@@ -458,8 +492,8 @@ def run_in_fmpy(container_fmu, stop_time: Optional[float] = None, step: Optional
     import fmpy
     import numpy as np
     md, names = _signals(container_fmu, outputs)
-    stop, h, _ = _experiment(container_fmu, md, stop_time, step)
-    result = fmpy.simulate_fmu(str(container_fmu), start_time=0.0, stop_time=stop, output_interval=h,
+    start, stop, h, _ = _experiment(container_fmu, md, stop_time, step)
+    result = fmpy.simulate_fmu(str(container_fmu), start_time=start, stop_time=stop, output_interval=h,
                                step_size=h, output=names, start_values=start_values or {}, validate=False)
     return {"time": np.asarray(result["time"], dtype=float),
             **{n: np.asarray(result[n], dtype=float) for n in names}}
@@ -472,7 +506,9 @@ def run_in_ecos(container_fmu, stop_time: Optional[float] = None, step: Optional
     import ecospy
     import numpy as np
     md, names = _signals(container_fmu, outputs)
-    stop, h, ticks = _experiment(container_fmu, md, stop_time, step)
+    start, stop, h, ticks = _experiment(container_fmu, md, stop_time, step)
+    if start != 0.0:
+        raise ValueError(f"{container_fmu}: starts at {start} s; run_in_ecos runs containers from 0 (use run_in_fmpy)")
     structure = ecospy.EcosSimulationStructure()
     structure.add_model("container", str(container_fmu), h)
     parameter_set = None
@@ -508,18 +544,22 @@ def run(container_fmu, engine: str = "fmpy", **options) -> dict:
     return ENGINES[engine](container_fmu, **options)
 
 
-def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, **export_options) -> dict:
+def run_scenario(scenario: Scenario, fmus_folder, engine: str = "fmpy", fmu=None, write=None,
+                 **export_options) -> dict:
     """Export ``scenario`` as a container (to ``fmu``, default a temporary file) and run it
     to its stop time at its base step in ``engine``: the container as one more engine
-    beside this master (same column names as the master's CSV for the default outputs)."""
+    beside this master (same column names as the master's CSV for the default outputs).
+    ``write``: the exporter (default ``export``, fmpy's; fmucontainer.run_scenario passes
+    fmu-manipulation-toolbox's)."""
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
+    write = write or export
     work = None
     if fmu is None:
         work = Path(tempfile.mkdtemp(prefix="cosim_container_run_"))
         fmu = work / f"{scenario.name}.fmu"
     try:
-        export(scenario, fmus_folder, fmu, **export_options)
+        write(scenario, fmus_folder, fmu, **export_options)
         return run(fmu, engine, stop_time=scenario.stop_time, step=scenario.step)
     finally:
         if work is not None:
