@@ -1,6 +1,7 @@
 """Deliberately broken copies of the project's C FMU LinearNomotoShip
 (tests/thirdparty/linear_nomoto_ship), each with one fault, built with gcc in the tests:
-the checker must report that fault and nothing else.
+the checker must report that fault and nothing else. LinearNomotoShip itself passes every
+check (tests/fmicheck/test_check.py), so whatever a copy fails is its own fault.
 
 Each variant is a list of (text in LinearNomotoShip.c, replacement); ``build(name, out)``
 applies them (every text must be found exactly once), renames the modelIdentifier to
@@ -17,38 +18,14 @@ from tests.thirdparty.build import build_c_fmu
 
 SOURCE = THIRDPARTY / "linear_nomoto_ship"
 
-# LinearNomotoShip as the checker finds it deviates from FMI 2.0 in three required ways
-# (fmi2GetReal and fmi2GetRealStatus accepted before initialization, a step past a defined
-# stopTime accepted; see tests/fmicheck/test_check.py): the broken copies start from this
-# conformant base, so that each shows its own fault only.
-CONFORMANT = [
-    ("    double psi, r, x, y, delta;\n} State;",
-     "    double psi, r, x, y, delta;\n    int stop_defined;\n    double stop_time;\n} State;"),
-    ("    (void)stopTimeDefined;\n    (void)stopTime;\n", ""),
-    ("    c->s.time = startTime;\n",
-     "    c->s.time = startTime;\n    c->s.stop_defined = stopTimeDefined;\n    c->s.stop_time = stopTime;\n"),
-    ('    if (nvr > 0 && (vr == NULL || value == NULL)) return fail(c, "fmi2GetReal", "NULL argument");\n',
-     '    if (nvr > 0 && (vr == NULL || value == NULL)) return fail(c, "fmi2GetReal", "NULL argument");\n'
-     '    if (c->s.mode == MODE_INSTANTIATED) return fail(c, "fmi2GetReal", "not before initialization");\n'),
-    ("    if (s == fmi2LastSuccessfulTime && value != NULL) {",
-     "    if (c->s.mode == MODE_INSTANTIATED || c->s.mode == MODE_INITIALIZATION)\n"
-     '        return fail(c, "fmi2GetRealStatus", "not before stepping");\n'
-     "    if (s == fmi2LastSuccessfulTime && value != NULL) {"),
-    ('    if (communicationStepSize < 0.0) return fail(c, "fmi2DoStep", "negative communicationStepSize");\n',
-     '    if (communicationStepSize < 0.0) return fail(c, "fmi2DoStep", "negative communicationStepSize");\n'
-     "    if (s->stop_defined && currentCommunicationPoint + communicationStepSize > s->stop_time + 1e-9 *"
-     " (fabs(s->stop_time) > 1.0 ? fabs(s->stop_time) : 1.0))\n"
-     '        return fail(c, "fmi2DoStep", "past the stopTime of fmi2SetupExperiment");\n'),
-]
-
 VARIANTS = {
-    "Conformant": [],  # the control: the base with no fault
+    "Conformant": [],  # the control: LinearNomotoShip as it is, renamed
     # fmi2SetupExperiment answers fmi2OK in every state (and does nothing outside
     # instantiated): a call the state forbids, accepted (FMI 2.0 4.2.4)
     "AcceptsForbidden": [
-        ('if (c->s.mode != MODE_INSTANTIATED) return fail(c, "fmi2SetupExperiment", '
-         '"only allowed after fmi2Instantiate");',
-         "if (c->s.mode != MODE_INSTANTIATED) return fmi2OK; /* BROKEN: forbidden call accepted */"),
+        ('CHECK_STATE(c, "fmi2SetupExperiment", MASK_fmi2SetupExperiment);',
+         "if (c == NULL) return fmi2Error;\n"
+         "    if (c->s.mode != MODE_INSTANTIATED) return fmi2OK; /* BROKEN: forbidden call accepted */"),
     ],
     # integrates a fixed 0.1 s per fmi2DoStep whatever the communication step
     "StepDependent": [
@@ -92,7 +69,7 @@ def build(name: str, out: Path) -> Path:
         src = Path(tmp) / ident
         src.mkdir()
         code = (SOURCE / "LinearNomotoShip.c").read_text()
-        for old, new in CONFORMANT + {**VARIANTS, **HANGS}[name]:
+        for old, new in {**VARIANTS, **HANGS}[name]:
             if code.count(old) != 1:
                 raise ValueError(f"{name}: {old!r} found {code.count(old)} times in LinearNomotoShip.c")
             code = code.replace(old, new)
