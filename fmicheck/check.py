@@ -190,11 +190,12 @@ def call_sequence_rows(fmu, names, recipes=None, timeout=TIMEOUT):
 SEQUENCES = ("legal sequences", "forbidden calls", "resource locations", "random walk")
 
 
-def check_fmu(path, quick=False, recipes=None, timeout=TIMEOUT) -> FmuReport:
+def check_fmu(path, quick=False, recipes=None, timeout=TIMEOUT, strict=False) -> FmuReport:
     """Every check of ``path`` (``quick``: the subset QUICK); never raises for a bad FMU:
-    one that cannot be loaded has ``load_error`` set (exit code 2)."""
+    one that cannot be loaded has ``load_error`` set (exit code 2). ``strict``: behaviour
+    failures (step dependence, determinism, finite outputs) count for the exit code."""
     started = time.monotonic()
-    rep = FmuReport(fmu=str(path), quick=quick)
+    rep = FmuReport(fmu=str(path), quick=quick, strict=strict)
     try:
         static.loadable(path)
     except ValueError as error:

@@ -4,10 +4,12 @@ section of the standard), as a terminal table, JSON and an HTML page.
 verdict: "pass", "fail" or "n/a" (the FMU does not declare the capability, or has
 nothing the check needs). strength says how much a "fail" weighs:
 
-* REQUIRED: the standard requires it; only these failures make the check fail (exit 1);
+* REQUIRED: the standard requires it; only these failures make the check fail (exit 1),
+  unless the report is ``strict``;
 * UNDEFINED: what the FMU did is not defined by the standard (see ``rules``);
 * BEHAVIOUR: not a rule of the standard, but what a master expects of a co-simulation FMU
-  (step independence, determinism, finite outputs);
+  (step independence, determinism, finite outputs); a ``strict`` report counts these
+  failures as it counts the required ones (exit 1);
 * RECOMMENDED: the modelDescription leaves out something a user needs (units, a
   DefaultExperiment).
 """
@@ -38,27 +40,44 @@ class FmuReport:
     rows: list = field(default_factory=list)
     load_error: str | None = None
     seconds: float = 0.0
+    strict: bool = False  # behaviour failures count for the exit status too
 
-    def failures(self, required_only=True):
-        return [r for r in self.rows if r["verdict"] == "fail" and (not required_only or r["strength"] == REQUIRED)]
+    @property
+    def counted(self) -> tuple:
+        """The strengths whose failures fail the FMU (exit 1)."""
+        return (REQUIRED, BEHAVIOUR) if self.strict else (REQUIRED,)
+
+    def failures(self, counted_only=True):
+        """The failing rows; ``counted_only``: only those that count for the exit status."""
+        return [r for r in self.rows if r["verdict"] == "fail" and (not counted_only or r["strength"] in self.counted)]
 
     @property
     def exit_code(self) -> int:
-        """0 nothing required fails, 1 something does, 2 the FMU cannot be loaded."""
+        """0 nothing required fails (strict: nor any behaviour), 1 something does, 2 the FMU
+        cannot be loaded."""
         if self.load_error is not None:
             return 2
         return 1 if self.failures() else 0
+
+    def verdict(self, r) -> str:
+        """A row's verdict as shown: FAIL for a failure that counts, fail:<strength> otherwise."""
+        if r["verdict"] != "fail":
+            return r["verdict"]
+        if r["strength"] == REQUIRED:
+            return "FAIL"
+        return ("FAIL:" if r["strength"] in self.counted else "fail:") + _short(r["strength"])
 
     def summary(self) -> str:
         counts = {}
         for r in self.rows:
             key = r["verdict"] if r["verdict"] != "fail" else (
-                "FAIL (required)" if r["strength"] == REQUIRED else f"fail ({_short(r['strength'])})")
+                f"{'FAIL' if r['strength'] in self.counted else 'fail'} ({_short(r['strength'])})")
             counts[key] = counts.get(key, 0) + 1
         parts = ", ".join(f"{n} {k}" for k, n in sorted(counts.items()))
         head = f"{self.fmu}: " + (f"cannot be loaded: {self.load_error}" if self.load_error else
                                   f"{len(self.rows)} checks: {parts}")
-        return head + f"; {'quick' if self.quick else 'full'} check in {self.seconds:.1f} s; exit {self.exit_code}"
+        kind = ("quick" if self.quick else "full") + (" strict" if self.strict else "")
+        return head + f"; {kind} check in {self.seconds:.1f} s; exit {self.exit_code}"
 
     def to_dict(self) -> dict:
         return dict(asdict(self), exit_code=self.exit_code, summary=self.summary())
@@ -72,8 +91,7 @@ def table(report: FmuReport, width=200) -> str:
     """The terminal table: one line per check; the evidence wrapped below a failing one."""
     lines = [report.fmu, f"  {'verdict':<16} {'check':<52} {'seconds':>7}  evidence"]
     for r in report.rows:
-        verdict = r["verdict"] if r["verdict"] != "fail" else (
-            "FAIL" if r["strength"] == REQUIRED else f"fail:{_short(r['strength'])}")
+        verdict = report.verdict(r)
         seconds = "" if r["seconds"] is None else f"{r['seconds']:.1f}"
         evidence = r["evidence"]
         room = max(20, width - 82)
@@ -97,14 +115,15 @@ def to_html(reports) -> str:
     """One page: a table per FMU, one row per check (verdict, strength, evidence, section)."""
     parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>fmicheck report</title>",
              f"<style>{_STYLE}</style></head><body><h1>FMI 2.0 co-simulation check</h1>",
-             "<p>Only a failure <b>required by the standard</b> fails the FMU (exit 1). The other "
-             "strengths are reported for the user to judge (docs/check.md).</p>"]
+             "<p>Only a failure <b>required by the standard</b> fails the FMU (exit 1); with --strict "
+             "a failure of <b>expected behaviour</b> does too. The other strengths are reported for the "
+             "user to judge (docs/check.md).</p>"]
     for report in reports:
         parts.append(f"<h2>{html.escape(report.fmu)}</h2><p>{html.escape(report.summary())}</p>")
         parts.append("<table><tr><th>check</th><th>family</th><th>verdict</th><th>strength</th>"
                      "<th>evidence</th><th>section of the standard</th><th>s</th></tr>")
         for r in report.rows:
-            css = {"pass": "pass", "n/a": "na"}.get(r["verdict"], "fail" if r["strength"] == REQUIRED else "soft")
+            css = {"pass": "pass", "n/a": "na"}.get(r["verdict"], "fail" if r["strength"] in report.counted else "soft")
             seconds = "" if r["seconds"] is None else f"{r['seconds']:.1f}"
             parts.append(f"<tr class='{css}'>" + "".join(
                 f"<td>{html.escape(str(x))}</td>" for x in (r["check"], r["family"], r["verdict"], r["strength"],

@@ -1,6 +1,7 @@
 """``nfad check FMU...``: test how any FMI 2.0 co-simulation FMU behaves before it is swapped
 into a scenario (``fmicheck``: static, call-sequence and behaviour checks, each in a child
-process). Exit 0 when nothing required by the standard fails, 1 when something does; an FMU
+process). Exit 0 when nothing required by the standard fails, 1 when something does (with
+--strict also a behaviour failure: step dependence, determinism, non-finite outputs); an FMU
 that cannot be loaded at all raises ``FmuError`` (exit 2) after every other FMU is checked."""
 from __future__ import annotations
 
@@ -23,6 +24,9 @@ def add_parsers(sub, root: Path) -> None:
                    help="start values that make the FMU's first doStep fail, so that the forbidden calls of "
                         "stepFailed (fmi2Discard) or error (fmi2Error) are probed too, e.g. "
                         "stepFailed:fault_time=0,fault_kind=discard")
+    p.add_argument("--strict", action="store_true",
+                   help="count failures of expected behaviour (results that depend on the communication step, "
+                        "runs that are not bit-identical, non-finite outputs) as failures too: exit 1")
     p.add_argument("--timeout", type=float, default=120.0, help="seconds one check may take before it is a hang")
     p.set_defaults(func=cmd_check)
 
@@ -55,7 +59,7 @@ def cmd_check(args) -> int:
         raise FmuError([f"{m}: no such FMU file" for m in missing])
     reports = []
     for path in args.fmus:
-        report = check_fmu(path, quick=args.quick, recipes=recipes, timeout=args.timeout)
+        report = check_fmu(path, quick=args.quick, recipes=recipes, timeout=args.timeout, strict=args.strict)
         reports.append(report)
         print(table(report), flush=True)
     if args.json:

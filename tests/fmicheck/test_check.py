@@ -1,9 +1,9 @@
 """``fmicheck.check_fmu`` (``nfad check``) on our three FMUs, the project's C FMUs, and
-broken copies of LinearNomotoShip (tests/fmicheck/broken): each broken FMU is reported
-with its own fault and nothing else (its other findings are those of the conformant base,
-all "undefined by the standard")."""
+broken copies of LinearNomotoShip (tests/fmicheck/broken): the C FMUs pass every check, so
+each broken copy is reported with its own fault and nothing else."""
 from __future__ import annotations
 
+import dataclasses
 import shutil
 
 import pytest
@@ -39,7 +39,7 @@ def reports(broken):
 
 
 def soft_findings(report):
-    """(check, strength) of every failure that is not required: the base's own."""
+    """(check, strength) of every failure that is not required (none for the unbroken FMU)."""
     return {(r["check"], r["strength"]) for r in failing(report) if r["strength"] != REQUIRED}
 
 
@@ -81,29 +81,62 @@ def test_the_quick_check_of_our_fmus_runs_the_quick_subset_and_passes(built_fmus
 
 
 # ---------------------------------------------------------------------- the project's C FMUs
-def test_the_project_c_fmus_deviate_only_where_the_conformant_base_was_fixed(c_fmus):
-    """LinearNomotoShip and PlainPidAutopilot accept fmi2GetReal (PlainPidAutopilot also
-    fmi2GetInteger) before initialization, status inquiries before stepping and a step past
-    a defined stopTime (required findings, which tests/fmicheck/broken.CONFORMANT fixes in
-    the copies of LinearNomotoShip); nothing else is required."""
-    known = {("GetReal", rules.INSTANTIATED), ("GetInteger", rules.INSTANTIATED),
-             ("DoStepPastStopTime", rules.STEP_COMPLETE)} | {
-        (a, s) for a in rules.STATUS_INQUIRIES for s in (rules.INSTANTIATED, rules.INITIALIZATION)}
-    for path in c_fmus.values():
-        report = check_fmu(path)
-        assert report.load_error is None
-        for r in failing(report, REQUIRED):
-            assert r["check"] in ("forbidden calls", "random walk"), describe([r])
-            found = {(rules.base(d["action"]), d["state"]) for d in r["details"] if d["strength"] == REQUIRED}
-            assert found and found <= known, (path.name, found - known)
-        assert describe(failing(report, BEHAVIOUR)) == []
+@pytest.fixture(scope="module")
+def c_reports(c_fmus):
+    """name -> the full check of the project's C FMU (tests/thirdparty), made once."""
+    return {name: check_fmu(path) for name, path in c_fmus.items()}
+
+
+@pytest.mark.parametrize("name", ["LinearNomotoShip", "PlainPidAutopilot"])
+def test_the_project_c_fmus_pass_every_check(c_reports, name):
+    """Their state machine (tests/thirdparty/*/*.c) refuses what FMI 2.0 4.2.4 forbids,
+    fmi2GetReal before fmi2EnterInitializationMode, status inquiries before stepping and
+    a step past a defined stopTime (2.1.6) included; they answer fmi2Terminated."""
+    report = c_reports[name]
+    assert report.load_error is None and report.exit_code == 0, describe(failing(report, REQUIRED))
+    assert describe(failing(report)) == []  # not even an undefined or behaviour finding
+    checks = {r["check"]: r["verdict"] for r in report.rows}
+    for check in ("legal sequences", "forbidden calls", "random walk", "resource locations",
+                  "communication-step independence", "determinism", "FMU state round trip",
+                  "fmi2Reset equivalent to a fresh instance", "two instances independent"):
+        assert checks.get(check) == "pass", (check, describe(report.rows))
+
+
+def test_the_project_c_fmus_refuse_reads_before_initialization_and_allow_them_in_it(c_fmus):
+    """FMI 2.0 4.2.4: fmi2GetReal is not allowed in instantiated, but is in initialization
+    mode (the InitialUnknowns); status inquiries only once stepping has begun."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Slave
+
+    for name, path in c_fmus.items():
+        md = read_model_description(str(path))
+        out = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="probe")
+        slave.instantiate()
+        try:
+            slave.setupExperiment(startTime=0.0, stopTime=1.0)
+            with pytest.raises(FMICallException):
+                slave.getReal(out)
+            slave.enterInitializationMode()
+            assert len(slave.getReal(out)) == len(out)
+            with pytest.raises(FMICallException):
+                slave.getRealStatus(2)  # fmi2LastSuccessfulTime, before any step
+            slave.exitInitializationMode()
+            slave.doStep(0.0, 1.0)
+            assert slave.getRealStatus(2) == 1.0 and slave.getBooleanStatus(3) is False  # fmi2Terminated
+            with pytest.raises(FMICallException):
+                slave.doStep(1.0, 0.5)  # past stopTime
+            slave.terminate()
+        finally:
+            slave.freeInstance()
 
 
 # ---------------------------------------------------------------------- broken C FMUs
-def test_the_conformant_base_reports_only_undefined_findings(reports):
+def test_the_conformant_control_built_like_the_broken_copies_fails_nothing(reports):
     report = reports["Conformant"]
-    assert report.exit_code == 0, describe(failing(report, REQUIRED))
-    assert {s for _, s in soft_findings(report)} <= {rules.UNDEFINED}
+    assert report.exit_code == 0 and describe(failing(report)) == []
     assert len([r for r in report.rows if r["verdict"] == "pass"]) >= 12
 
 
@@ -123,7 +156,8 @@ def test_an_fmu_that_accepts_a_call_its_state_forbids_is_reported_as_such_and_no
 
 def test_an_fmu_whose_results_depend_on_the_communication_step_is_reported_as_such_and_nothing_else(reports):
     report = reports["StepDependent"]
-    assert failing(report, REQUIRED) == []
+    assert failing(report, REQUIRED) == [] and report.exit_code == 0
+    assert dataclasses.replace(report, strict=True).exit_code == 1  # --strict counts it
     (row,) = failing(report, BEHAVIOUR)
     assert row["check"] == "communication-step independence"
     assert "tolerance 1e-06" in row["evidence"] and "step 0.5 s" in row["evidence"]

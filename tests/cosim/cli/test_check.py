@@ -17,7 +17,7 @@ def fmus(tmp_path_factory):
     if shutil.which("gcc") is None:
         pytest.skip("gcc is needed to build the broken C FMUs")
     out = tmp_path_factory.mktemp("cli_check")
-    return {name: build(name, out) for name in ("Conformant", "LeaksState")}
+    return {name: build(name, out) for name in ("Conformant", "LeaksState", "StepDependent")}
 
 
 def test_a_conformant_fmu_exits_0_and_the_json_and_html_hold_one_row_per_check(fmus, tmp_path, capsys):
@@ -42,6 +42,26 @@ def test_an_fmu_that_fails_a_required_check_exits_1_and_the_table_names_the_chec
     assert code == 1
     failing = [line for line in out.splitlines() if line.strip().startswith("FAIL")]
     assert len(failing) == 2 and any("two instances independent" in line for line in failing)
+
+
+def test_a_behaviour_failure_exits_0_by_default_and_1_with_strict(fmus, capsys):
+    """Results that depend on the communication step break no rule of the standard: reported
+    (fail:behaviour) but exit 0; --strict counts it (FAIL:behaviour, exit 1)."""
+    assert main(["check", str(fmus["StepDependent"]), "--quick"]) == 0
+    out = capsys.readouterr().out
+    (line,) = [line for line in out.splitlines() if "communication-step independence" in line]
+    assert line.split()[0] == "fail:behaviour" and "exit 0" in out
+    assert main(["check", str(fmus["StepDependent"]), "--quick", "--strict"]) == 1
+    out = capsys.readouterr().out
+    (line,) = [line for line in out.splitlines() if "communication-step independence" in line]
+    assert line.split()[0] == "FAIL:behaviour" and "quick strict check" in out and "exit 1" in out
+    assert not any(line.strip().startswith("FAIL ") for line in out.splitlines())  # nothing required
+
+
+def test_strict_changes_nothing_for_an_fmu_without_behaviour_failures(fmus, capsys):
+    assert main(["check", str(fmus["Conformant"]), "--quick", "--strict"]) == 0
+    assert main(["check", str(fmus["LeaksState"]), "--quick", "--strict"]) == 1
+    assert "exit 1" in capsys.readouterr().out
 
 
 def test_an_fmu_that_cannot_be_loaded_exits_2_after_the_others_are_checked(fmus, tmp_path, capsys):
