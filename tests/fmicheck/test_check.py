@@ -39,7 +39,8 @@ def reports(broken):
 
 
 def soft_findings(report):
-    """(check, strength) of every failure that is not required (none for the unbroken FMU)."""
+    """(check, strength) of every failure that is not required (the unbroken FMU's: NULL
+    arguments to fmi2Instantiate accepted, undefined by the standard)."""
     return {(r["check"], r["strength"]) for r in failing(report) if r["strength"] != REQUIRED}
 
 
@@ -94,9 +95,16 @@ def test_the_project_c_fmus_pass_every_check(c_reports, name):
     a step past a defined stopTime (2.1.6) included; they answer fmi2Terminated."""
     report = c_reports[name]
     assert report.load_error is None and report.exit_code == 0, describe(failing(report, REQUIRED))
-    assert describe(failing(report)) == []  # not even an undefined or behaviour finding
+    # the only finding: they instantiate with a NULL instance name or resource location
+    # (they read no resources), which 2.1.5 leaves to the master: "undefined"
+    soft = [r for r in failing(report) if r["check"] != "resource locations"]
+    assert describe(soft) == []
+    for r in failing(report):
+        assert r["strength"] == rules.UNDEFINED and {d["form"] for d in r["details"]} == {
+            "NULL resource location", "NULL instance name"}, describe([r])
+        assert all(d["outcome"] == "instantiated although the argument is NULL" for d in r["details"])
     checks = {r["check"]: r["verdict"] for r in report.rows}
-    for check in ("legal sequences", "forbidden calls", "random walk", "resource locations",
+    for check in ("legal sequences", "forbidden calls", "random walk",
                   "communication-step independence", "determinism", "FMU state round trip",
                   "fmi2Reset equivalent to a fresh instance", "two instances independent"):
         assert checks.get(check) == "pass", (check, describe(report.rows))
@@ -134,9 +142,10 @@ def test_the_project_c_fmus_refuse_reads_before_initialization_and_allow_them_in
 
 
 # ---------------------------------------------------------------------- broken C FMUs
-def test_the_conformant_control_built_like_the_broken_copies_fails_nothing(reports):
+def test_the_conformant_control_built_like_the_broken_copies_fails_nothing_required(reports):
     report = reports["Conformant"]
-    assert report.exit_code == 0 and describe(failing(report)) == []
+    assert report.exit_code == 0 and describe(failing(report, REQUIRED)) == []
+    assert soft_findings(report) == {("resource locations", rules.UNDEFINED)}  # NULL arguments accepted
     assert len([r for r in report.rows if r["verdict"] == "pass"]) >= 12
 
 
