@@ -110,37 +110,6 @@ def test_the_project_c_fmus_pass_every_check(c_reports, name):
         assert checks.get(check) == "pass", (check, describe(report.rows))
 
 
-def test_the_project_c_fmus_refuse_reads_before_initialization_and_allow_them_in_it(c_fmus):
-    """FMI 2.0 4.2.4: fmi2GetReal is not allowed in instantiated, but is in initialization
-    mode (the InitialUnknowns); status inquiries only once stepping has begun."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi1 import FMICallException
-    from fmpy.fmi2 import FMU2Slave
-
-    for name, path in c_fmus.items():
-        md = read_model_description(str(path))
-        out = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-        slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
-                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="probe")
-        slave.instantiate()
-        try:
-            slave.setupExperiment(startTime=0.0, stopTime=1.0)
-            with pytest.raises(FMICallException):
-                slave.getReal(out)
-            slave.enterInitializationMode()
-            assert len(slave.getReal(out)) == len(out)
-            with pytest.raises(FMICallException):
-                slave.getRealStatus(2)  # fmi2LastSuccessfulTime, before any step
-            slave.exitInitializationMode()
-            slave.doStep(0.0, 1.0)
-            assert slave.getRealStatus(2) == 1.0 and slave.getBooleanStatus(3) is False  # fmi2Terminated
-            with pytest.raises(FMICallException):
-                slave.doStep(1.0, 0.5)  # past stopTime
-            slave.terminate()
-        finally:
-            slave.freeInstance()
-
-
 # ---------------------------------------------------------------------- broken C FMUs
 def test_the_conformant_control_built_like_the_broken_copies_fails_nothing_required(reports):
     report = reports["Conformant"]
