@@ -1,5 +1,5 @@
 """Completes the modelDescription that pythonfmu writes (fmi-pitfalls items 2-3):
-UnitDefinitions, unit/displayUnit/min/max on Real variables and
+UnitDefinitions, unit/displayUnit/min/max on Real (min/max also on Integer) variables and
 ModelStructure/InitialUnknowns. Works on the ElementTree of ``Fmi2Slave.to_xml``.
 """
 from __future__ import annotations
@@ -50,10 +50,13 @@ def complete(root: Element, specs: list[VariableSpec], feedthrough=None, initial
                 used_units.add(spec.unit)
                 if spec.display_unit:
                     typed.set("displayUnit", spec.display_unit)
+        typed = typed if typed is not None else sv.find("Integer")
+        if typed is not None:  # min/max on Real and Integer variables (FMI 2.0 Table 2.2.7)
+            cast = float if typed.tag == "Real" else int
             if spec.min is not None:
-                typed.set("min", repr(float(spec.min)))
+                typed.set("min", repr(cast(spec.min)))
             if spec.max is not None:
-                typed.set("max", repr(float(spec.max)))
+                typed.set("max", repr(cast(spec.max)))
         if spec.kind == "calculated":
             typed = sv[0]
             typed.attrib.pop("start", None)  # initial="calculated" forbids a start value

@@ -47,6 +47,7 @@ from . import waves as waves_mod
 from . import wind as wind_mod
 from .errors import ParameterError
 from .noise import BandLimitedWhiteNoise
+from . import wave_filter as wave_filter_mod
 from .wave_filter import WaveFilter
 
 KNOT = 1852.0 / 3600.0
@@ -54,6 +55,7 @@ KNOT = 1852.0 / 3600.0
 WIND_MODELS = ("equivalent_rudder", "force_model", "off")
 WAVE_MODELS = ("filter", "spectral", "off")
 WAVE_FREQUENCIES = ("encounter", "absolute")
+WAVE_FILTER_TUNINGS = ("fixed", "sea_state")
 
 _P, _I, _O = "parameter", "input", "output"
 
@@ -88,12 +90,20 @@ VARIABLES = [
          description="s^1 coefficient of the wave filter denominator (2 zeta w0)"),
     dict(name="wave_stiffness_coefficient", kind=_P, unit="1/s2", start=0.3675,
          description="s^0 coefficient of the wave filter denominator (w0^2)"),
+    dict(name="wave_filter_tuning", kind=_P, unit="", start="fixed",
+         description="'fixed' (eq. 55's coefficients as given; sea_state unused) or 'sea_state' (the "
+                     "coefficients are eq. 55's at the ITTC H13 peaking at sqrt(wave_stiffness_coefficient), "
+                     "4.29 m, moved to the sea state's H13 along the ITTC spectrum: w0 ~ H13^-1/2, "
+                     "Kw ~ H13^3/4, output std ~ H13)"),
     dict(name="wave_spectrum", kind=_P, unit="", start="ittc",
          description="'ittc' single-parameter or 'china_coastal' (eq. 32, uses wind_speed)"),
-    dict(name="sea_state", kind=_P, unit="", start=4,
-         description="sea state class 0-9 (table 2.1, class-midpoint H13; class 9: 10 m)"),
+    dict(name="sea_state", kind=_P, unit="", start=4, min=0, max=9,
+         description="sea state class 0-9 (table 2.1, class-midpoint H13; class 9: 10 m); tunable: a "
+                     "change takes effect at the next step (ITTC spectral components or the "
+                     "'sea_state' wave filter re-derived, phases and noise kept)"),
     dict(name="significant_wave_height", kind=_P, unit="m", start=-1.0,
-         description="H13 override for the ITTC spectrum; negative (-1) = from sea_state"),
+         description="H13 override for the ITTC spectrum and the 'sea_state' wave filter; negative (-1) = "
+                     "from sea_state; tunable like sea_state"),
     dict(name="wave_direction", kind=_P, unit="rad", start=0.0,
          description="direction the waves come FROM, clockwise from north"),
     dict(name="wave_components", kind=_P, unit="", start=50,
@@ -181,6 +191,7 @@ _STRING_CHOICES = {
     "wave_filter_numerator": ("s", "constant"),
     "wave_spectrum": waves_mod.SPECTRA,
     "wave_frequency": WAVE_FREQUENCIES,
+    "wave_filter_tuning": WAVE_FILTER_TUNINGS,
 }
 _INTEGERS = ("sea_state", "wave_components", "seed", "gust_seed", "wave_seed")
 _NONNEGATIVE = ("gust_covariance", "wind_speed", "wave_noise_covariance", "current_speed",
@@ -190,11 +201,13 @@ _POSITIVE = ("gust_sample_time", "wave_sample_time", "ship_length", "ship_breadt
              "wave_damping_coefficient", "wave_stiffness_coefficient")
 # Parameters that shape the random processes and wave models built in initialize():
 # fixed (settable until initialization ends), so that tuning them later cannot be a
-# silent no-op. The others are read at every step and stay tunable.
+# silent no-op. The others are read at every step and stay tunable; the sea (sea_state,
+# significant_wave_height, and wind_speed for the China coastal spectrum) re-derives the
+# wave model at the next step (Disturbances._retune_waves).
 _BUILT_AT_INITIALIZATION = (
     "wind_model", "gust_covariance", "gust_sample_time", "wave_model", "wave_filter_numerator",
     "wave_noise_covariance", "wave_sample_time", "wave_gain", "wave_damping_coefficient",
-    "wave_stiffness_coefficient", "wave_spectrum", "sea_state", "significant_wave_height",
+    "wave_stiffness_coefficient", "wave_filter_tuning", "wave_spectrum",
     "wave_components", "wave_frequency", "seed", "gust_seed", "wave_seed")
 for _v in VARIABLES:
     if _v["name"] in _BUILT_AT_INITIALIZATION:
@@ -220,7 +233,12 @@ class Disturbances:
 
 
     def step_warning(self, h: float):
-        """A host step longer than a noise sample time changes what a plant sees."""
+        """A host step longer than a noise sample time changes what a plant sees; a change of
+        the sea that the chosen wave model does not use (logged once per value, before the
+        step length's)."""
+        if self._built and self._unused_sea_change():
+            return (f"sea_state = {int(self.sea_state)} (H13 {self.effective_significant_wave_height:g} m) has no "
+                    f"effect with {self._sea_user()}")
         shortest = min(self.gust_sample_time if self.wind_model != "off" else math.inf,
                        self.wave_sample_time if self.wave_model == "filter" else math.inf)
         if h > shortest * (1 + 1e-9):
@@ -306,6 +324,46 @@ class Disturbances:
              if self.rudder_moment_constant == -1 else self.rudder_moment_constant)
         return 2.0 * k * self.rudder_area * self.ship_speed ** 2
 
+    def _uses_h13(self) -> bool:
+        return (self.wave_model == "spectral" and self.wave_spectrum == "ittc") or (
+            self.wave_model == "filter" and self.wave_filter_tuning == "sea_state")
+
+    def _sea(self):
+        """What the wave model is built from, of the tunable parameters (None: nothing)."""
+        if self._uses_h13():
+            return self.effective_significant_wave_height
+        if self.wave_model == "spectral":        # China coastal spectrum (eq. 32)
+            return float(self.wind_speed)
+        return None
+
+    def _sea_user(self) -> str:
+        if self.wave_model == "filter":
+            return "wave_model = 'filter' and wave_filter_tuning = 'fixed' (eq. 55's coefficients)"
+        if self.wave_model == "spectral":
+            return "the China coastal spectrum (eq. 32: set by wind_speed)"
+        return "wave_model = 'off'"
+
+    def _unused_sea_change(self) -> bool:
+        """sea_state / significant_wave_height changed but the wave model does not use them."""
+        return not self._uses_h13() and self.effective_significant_wave_height != self._sea_at_build[1]
+
+    def _filter_coefficients(self):
+        if self.wave_filter_tuning == "sea_state":   # Fossen 2011 sec. 8.2.6 + ITTC, wave_filter.py
+            return wave_filter_mod.sea_state_coefficients(
+                self.effective_significant_wave_height, self.wave_gain, self.wave_damping_coefficient,
+                self.wave_stiffness_coefficient)
+        return self.wave_gain, self.wave_damping_coefficient, self.wave_stiffness_coefficient  # eq. 55
+
+    def _retune_waves(self, t: float) -> None:
+        """The sea changed since the last step (a tunable parameter set in stepComplete): the
+        wave model is re-derived from ``t`` on (waves.SpectralWaves.retune, WaveFilter.retune)."""
+        sea = self._sea()
+        if self._spectral is not None:
+            self._spectral.retune(t, self.effective_significant_wave_height, self.wind_speed)
+        elif self._filter is not None:
+            self._filter.retune(t, *self._filter_coefficients())
+        self._sea_at_build = (sea, self.effective_significant_wave_height)
+
     def _build(self, t0: float) -> None:
         if self.wind_model == "force_model":   # unit-variance gusts scaled by sigma_N
             self._gust = BandLimitedWhiteNoise(self.gust_sample_time, self.gust_sample_time,
@@ -316,8 +374,7 @@ class Disturbances:
         self._filter = None
         self._spectral = None
         if self.wave_model == "filter":
-            self._filter = WaveFilter(self.wave_gain, self.wave_damping_coefficient,
-                                      self.wave_stiffness_coefficient,
+            self._filter = WaveFilter(*self._filter_coefficients(),
                                       self.wave_filter_numerator, self.wave_noise_covariance,
                                       self.wave_sample_time, self.effective_wave_seed, t0)
         elif self.wave_model == "spectral":
@@ -326,6 +383,7 @@ class Disturbances:
                 int(self.wave_components), self.effective_wave_seed, "centroid",
                 self.wave_frequency == "encounter")
             self._spectral.reset(t0)
+        self._sea_at_build = (self._sea(), self.effective_significant_wave_height)
         self._built = True
 
     def _wave_gamma(self) -> float:
@@ -357,6 +415,8 @@ class Disturbances:
             out["wind_rudder"] = N / n_delta                                             # eq. 36
 
         # waves
+        if self._sea_at_build[0] is not None and self._sea() != self._sea_at_build[0]:
+            self._retune_waves(t_step_start)
         if self._filter is not None:
             out["heading_disturbance"] = self._filter.output_at(t)                      # eq. 54
         elif self._spectral is not None:
@@ -407,6 +467,7 @@ class Disturbances:
             "gust": self._gust.get_state(),
             "wave_filter": None if self._filter is None else self._filter.get_state(),
             "spectral": None if self._spectral is None else self._spectral.get_state(),
+            "sea": list(self._sea_at_build),
             "outputs": {name: getattr(self, name) for name in _OUTPUTS},
         }
 
@@ -420,6 +481,8 @@ class Disturbances:
             self._filter.set_state(state["wave_filter"])
         if self._spectral is not None and state["spectral"] is not None:
             self._spectral.set_state(state["spectral"])
+        if "sea" in state:
+            self._sea_at_build = tuple(state["sea"])
         for name, val in state["outputs"].items():
             setattr(self, name, float(val))
 

@@ -23,6 +23,8 @@ step (up to the rounding of ``tau``).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import expm, solve_discrete_lyapunov
 
@@ -41,6 +43,30 @@ NUMERATORS = ("s", "constant")
 #: A time within this fraction of Ts after a noise boundary is taken as on it
 #: (the same tolerance as the noise clock: hosts that accumulate time drift).
 BOUNDARY_EPS = 1e-6
+
+
+#: ITTC spectrum ``B = ITTC_B / H13^2`` (waves.py, section 2.3.3): its peak is at
+#: ``w0^4 = 4 B / 5``, so ``H13 = sqrt(0.8 ITTC_B) / w0^2``.
+ITTC_B = 3.11
+
+
+def ittc_peak_h13(w0: float) -> float:
+    """The H13 [m] whose ITTC spectrum peaks at ``w0`` [rad/s]."""
+    return math.sqrt(0.8 * ITTC_B) / w0 ** 2
+
+
+def sea_state_coefficients(h13: float, gain: float, a1: float, a0: float) -> tuple[float, float, float]:
+    """``(Kw, a1, a0)`` of the filter at significant wave height ``h13`` (module docstring):
+    the given ``(gain, a1, a0)`` hold at ``ittc_peak_h13(sqrt(a0))``; ``w0 ~ H13^(-1/2)``,
+    ``Kw ~ H13^(3/4)``, damping ratio kept. ``h13 = 0`` (sea state 0): ``Kw = 0`` (no waves)
+    with the reference dynamics."""
+    w_ref = math.sqrt(a0)
+    zeta = a1 / (2.0 * w_ref)
+    h_ref = ittc_peak_h13(w_ref)
+    if h13 <= 0.0:
+        return 0.0, a1, a0
+    w0 = w_ref * math.sqrt(h_ref / h13)
+    return gain * (h13 / h_ref) ** 0.75, 2.0 * zeta * w0, w0 * w0
 
 
 def continuous_variance(intensity: float, gain: float, a1: float, a0: float,
@@ -133,6 +159,12 @@ class WaveFilter:
         self.reset(t0)
 
     # -- helpers ------------------------------------------------------------------
+    def _set_coefficients(self, gain: float, a1: float, a0: float) -> None:
+        self.gain, self.a1, self.a0 = float(gain), float(a1), float(a0)
+        self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, self.numerator)
+        self._cache.clear()
+        self.Phi_Ts, self.Gamma_Ts = zoh(self.A, self.B, self.sample_time)
+
     def _transition(self, tau: float):
         key = round(tau, 12)
         hit = self._cache.get(key)
@@ -149,6 +181,15 @@ class WaveFilter:
         self.x_k = np.zeros(2)     # state at the start of noise sample k
         self.output = 0.0
         self.state_now = self.x_k.copy()
+        self._anchor = None        # (time, state) of a retune inside noise sample k
+
+    def retune(self, t: float, gain: float, damping_coefficient: float, stiffness_coefficient: float) -> None:
+        """New coefficients from time ``t`` on (the end of the last step): the state at ``t``
+        (computed with the old ones) and the noise stream are kept; nothing is re-drawn."""
+        self.output_at(t)
+        self._set_coefficients(gain, damping_coefficient, stiffness_coefficient)
+        self._anchor = (float(t), self.state_now.copy())
+        self.output = float(self.C @ self.state_now)
 
     def continuous_variance(self) -> float:
         return continuous_variance(self.noise.covariance, self.gain, self.a1, self.a0,
@@ -168,6 +209,17 @@ class WaveFilter:
                              f"(k = {noise.k}); restore a saved state instead")
         Phi, Gam = self.Phi_Ts, self.Gamma_Ts
         x = self.x_k
+        if self._anchor is not None:  # retuned inside sample k: propagate from the retune
+            t_a, x_a = self._anchor
+            if k_target == noise.k:
+                Ph, Ga = self._transition(t - t_a) if t - t_a > BOUNDARY_EPS * self.sample_time else (None, None)
+                self.state_now = x_a if Ph is None else Ph @ x_a + Ga * noise.value
+                self.output = float(self.C @ self.state_now)
+                return self.output
+            Ph, Ga = self._transition(noise.sample_start(noise.k + 1) - t_a)
+            x = Ph @ x_a + Ga * noise.value
+            noise.step()
+            self._anchor = None
         while noise.k < k_target:
             x = Phi @ x + Gam * noise.value   # whole sample with u_k held
             noise.step()
@@ -186,11 +238,18 @@ class WaveFilter:
     def get_state(self) -> dict:
         return {"x_k": [float(v) for v in self.x_k], "output": self.output,
                 "state_now": [float(v) for v in self.state_now],
-                "noise": self.noise.get_state()}
+                "noise": self.noise.get_state(),
+                "coefficients": [self.gain, self.a1, self.a0],
+                "anchor": None if self._anchor is None else [self._anchor[0], [float(v) for v in self._anchor[1]]]}
 
     def set_state(self, state: dict) -> None:
+        coefficients = state.get("coefficients")
+        if coefficients is not None and tuple(coefficients) != (self.gain, self.a1, self.a0):
+            self._set_coefficients(*coefficients)
         self.x_k = np.array(state["x_k"], dtype=float)
         self.output = float(state["output"])
         self.state_now = np.array(state["state_now"], dtype=float)
         self.noise.set_state(state["noise"])
+        anchor = state.get("anchor")
+        self._anchor = None if anchor is None else (float(anchor[0]), np.array(anchor[1], dtype=float))
 

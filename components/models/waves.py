@@ -285,6 +285,7 @@ class SpectralWaves:
                  encounter: bool = True, g: float = G):
         self.g = g
         self.encounter = encounter
+        self.spectrum, self.n_components, self.rule = spectrum, int(n_components), rule
         self.w, self.amp, self.edges = equal_energy_components(
             spectrum, n_components, h13, wind_speed, rule, g)
         self.m0 = spectrum_m0(spectrum, h13, wind_speed, g)
@@ -299,6 +300,22 @@ class SpectralWaves:
         self.t_ref = float(t0)
         self.theta_ref = self.eps + self.w * t0
         self.we = self.w.copy()
+        self._key = None
+
+    def retune(self, t: float, h13: float, wind_speed: float) -> None:
+        """A new sea (H13, or the wind speed of the China coastal spectrum) from time ``t`` on.
+
+        Re-derived (eq. 33-34): the band edges, the frequencies ``w_i`` and the amplitudes
+        ``a_i = sqrt(2 m0 / N)`` of the same ``N`` bands; the encounter frequencies follow
+        at the next :meth:`set_conditions`. Kept: the random phases ``eps_i`` (drawn once,
+        at construction, from the seed: nothing is re-drawn) and each component's phase
+        ``theta_i(t)`` at the change, from which it runs on at its new frequency (the
+        elevation changes in amplitude at ``t``, without a jump in phase)."""
+        theta = self.phases(t)
+        self.w, self.amp, self.edges = equal_energy_components(
+            self.spectrum, self.n_components, h13, wind_speed, self.rule, self.g)
+        self.m0 = spectrum_m0(self.spectrum, h13, wind_speed, self.g)
+        self.theta_ref, self.t_ref = theta, float(t)
         self._key = None
 
     def set_conditions(self, t: float, gamma: float, ship_speed: float) -> None:
@@ -327,9 +344,14 @@ class SpectralWaves:
     def get_state(self) -> dict:
         return {"t_ref": self.t_ref, "theta_ref": [float(v) for v in self.theta_ref],
                 "we": [float(v) for v in self.we],
-                "key": None if getattr(self, "_key", None) is None else list(self._key)}
+                "key": None if getattr(self, "_key", None) is None else list(self._key),
+                "w": [float(v) for v in self.w], "amp": [float(v) for v in self.amp], "m0": self.m0}
 
     def set_state(self, state: dict) -> None:
+        if "w" in state:  # the components of a retuned sea
+            self.w = np.array(state["w"], dtype=float)
+            self.amp = np.array(state["amp"], dtype=float)
+            self.m0 = float(state["m0"])
         self.t_ref = float(state["t_ref"])
         self.theta_ref = np.array(state["theta_ref"], dtype=float)
         self.we = np.array(state["we"], dtype=float)

@@ -12,9 +12,12 @@ What is shown and what can be changed is found from the scenario, not from compo
   or a parameter) to the value its ``metrics.course_keeping.setpoint_deg`` names, e.g.
   ``autopilot.heading_setpoint`` in course_change.toml; or the variable given (``--setpoint``).
   It is added to the logged columns, so the CSV has the ordered heading.
+* the sea state: every component whose modelDescription has a tunable parameter named
+  ``sea_state`` (the Disturbances FMU's, Table 2.1 classes 0-9) gets a control, limited to
+  the declared min/max; it is added to the logged columns, so the CSV shows the change.
 * more controls (``--control``), e.g. ``disturbances.wind_equivalent_rudder``: an input
   connected to nothing, or a tunable parameter (a fixed one, such as the Disturbances
-  FMU's ``sea_state``, is refused: it cannot change after initialization).
+  FMU's ``wave_components``, is refused: it cannot change after initialization).
 * the signals: heading and rudder order as the scenario's ``metrics.course_keeping`` names
   them (else the logged variables named ``heading`` and ``rudder_order``); rudder angle and
   the track from the logged variables named ``rudder_angle``, ``position_north`` and
@@ -44,6 +47,9 @@ SIGNALS = (  # role, label, metrics.course_keeping key, variable name
 )
 
 
+SEA_STATE = "sea_state"  # the tunable parameter a sea-state control is found by (any component)
+
+
 @dataclass(frozen=True)
 class Control:
     """A variable the page can set: shown in ``page_unit``; ``factor`` converts to it."""
@@ -51,13 +57,32 @@ class Control:
     endpoint: Endpoint
     page_unit: str
     factor: float
+    label: str = ""
 
     @property
     def dotted(self) -> str:
         return f"{self.endpoint.component}.{self.endpoint.variable.name}"
 
+    def bounds(self) -> tuple:
+        """The declared min and max in page units (None where not declared)."""
+        v = self.endpoint.variable
+        return tuple(None if b is None else b * self.factor for b in (v.min, v.max))
+
+    def problem(self, value: float):
+        """Why the page's ``value`` cannot be set (declared type and range), or None."""
+        v = self.endpoint.variable
+        if v.type == "Integer" and value != round(value):
+            return f"{self.dotted} is an Integer: {value:g} is not a whole number"
+        low, high = self.bounds()
+        if (low is not None and value < low) or (high is not None and value > high):
+            return (f"{self.dotted} = {value:g} {self.page_unit}".rstrip() + " is outside its declared range "
+                    f"{'-inf' if low is None else f'{low:g}'}..{'inf' if high is None else f'{high:g}'}")
+        return None
+
     def describe(self) -> dict:
-        return {"key": self.key, "variable": self.dotted, "unit": self.page_unit}
+        low, high = self.bounds()
+        return {"key": self.key, "variable": self.dotted, "unit": self.page_unit, "label": self.label or self.dotted,
+                "type": self.endpoint.variable.type, "min": low, "max": high}
 
 
 def _page_unit(variable) -> tuple[str, float]:
@@ -82,7 +107,18 @@ def _endpoint(system, dotted: str, what: str) -> Endpoint:
     return Endpoint(component, variable)
 
 
-def control(system, dotted: str, key: str, what: str) -> Control:
+def find_sea_states(system) -> list:
+    """``component.sea_state`` of every component whose modelDescription has a tunable Integer
+    or Real parameter named ``sea_state`` (no component or FMU name is assumed)."""
+    found = []
+    for component, interface in system.interfaces.items():
+        v = interface.variables.get(SEA_STATE)
+        if v is not None and v.causality == "parameter" and v.variability == "tunable" and v.type in ("Integer", "Real"):
+            found.append(f"{component}.{v.name}")
+    return found
+
+
+def control(system, dotted: str, key: str, what: str, label: str = "") -> Control:
     """A settable variable, checked: an input connected to nothing, or a tunable parameter."""
     endpoint = _endpoint(system, dotted, what)
     v = endpoint.variable
@@ -96,7 +132,7 @@ def control(system, dotted: str, key: str, what: str) -> Control:
     if v.type not in ("Real", "Integer"):
         raise ScenarioError(f"{where}: is a {v.type}: the page sets numbers only")
     unit, factor = _page_unit(v)
-    return Control(key, endpoint, unit, factor)
+    return Control(key, endpoint, unit, factor, label)
 
 
 def find_setpoint(system) -> str:
@@ -147,7 +183,8 @@ def signals(system) -> list:
 
 
 def with_logged(scenario, dotted: str):
-    """The scenario with ``dotted`` among its logged variables (the CSV gets the ordered heading)."""
+    """The scenario with ``dotted`` among its logged variables (the CSV gets the ordered heading,
+    the sea state)."""
     logged = scenario.logging.variables
     names = list(logged.values()) if isinstance(logged, dict) else list(logged)
     names = [n if isinstance(n, str) else n.variable for n in names]
@@ -169,7 +206,10 @@ def prepare(scenario, fmus: Optional[Path], setpoint: Optional[str] = None, cont
     control(system, setpoint, "setpoint", "set point")
     for dotted in controls:
         control(system, dotted, dotted, "control")
-    return with_logged(scenario, setpoint), setpoint, list(controls)
+    scenario = with_logged(scenario, setpoint)
+    for dotted in find_sea_states(system):
+        scenario = with_logged(scenario, dotted)
+    return scenario, setpoint, list(controls)
 
 
 class LiveSession:
@@ -183,6 +223,10 @@ class LiveSession:
         self.controls = {"setpoint": control(system, setpoint, "setpoint", "set point")}
         for dotted in controls:
             self.controls[dotted] = control(system, dotted, dotted, "control")
+        sea_states = find_sea_states(system)
+        for dotted in sea_states:
+            label = "sea state" + (f" ({dotted.partition('.')[0]})" if len(sea_states) > 1 else "")
+            self.controls[dotted] = control(system, dotted, dotted, "sea state", label)
         self.signals = signals(system)
         self._setpoint = self.controls["setpoint"]
         self._read = sim_reader(sim, [system.logged[i] for _, _, i, _, _ in self.signals] + [self._setpoint.endpoint])
@@ -207,6 +251,9 @@ class LiveSession:
                 raise ScenarioError(f"{self.controls[key].dotted}: {value!r} is not a number") from None
             if not math.isfinite(value):
                 raise ScenarioError(f"{self.controls[key].dotted}: {value!r} is not a finite number")
+            problem = self.controls[key].problem(value)
+            if problem:
+                raise ScenarioError(problem)
         elif action not in ("pause", "resume", "stop"):
             raise ScenarioError(f"unknown action {action!r} (pause, resume, stop, set)")
         with self._changed:

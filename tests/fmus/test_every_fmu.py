@@ -251,7 +251,7 @@ def test_instantiate_and_free_many_times(built_fmus, name):
 
 
 @pytest.mark.parametrize("name,variable,value", [
-    ("Disturbances", "sea_state", 6), ("Disturbances", "seed", 7),
+    ("Disturbances", "wave_components", 20), ("Disturbances", "seed", 7),
     ("NfadAutopilot", "steering_step", 6.0), ("ShipPlant", "plant_model", "state_space")])
 def test_fixed_parameters_are_refused_after_initialization(built_fmus, name, variable, value):
     """Parameters built into the model at initialization cannot be tuned later (no silent no-op)."""

@@ -159,7 +159,7 @@ def test_variables_table():
     d = Disturbances()
     for v in VARIABLES:
         assert {"name", "kind", "unit", "description", "start"} <= set(v) <= {
-            "name", "kind", "unit", "description", "start", "variability", "choices"}
+            "name", "kind", "unit", "description", "start", "variability", "choices", "min", "max"}
         assert v["kind"] in kinds and v["description"]
         assert getattr(d, v["name"]) == v["start"]
     for required in ("wind_model", "wind_equivalent_rudder", "gust_covariance",

@@ -33,8 +33,8 @@ def test_live_on_a_scenario_without_a_heading_set_point_asks_for_setpoint(fmus_d
 def test_live_control_that_is_fixed_is_refused_before_the_run(fmus_dir, tmp_path, capsys):
     path = write_toml(tmp_path / "loop.toml", live_loop(stop_time=1.0))
     code, _, err = nfad_inline(capsys, "run", path, "--fmus", fmus_dir, "--out", tmp_path / "r", "--live",
-                               "--port", "0", "--control", "disturbances.sea_state")
-    assert code == 2 and "disturbances.sea_state" in err and "fixed parameter" in err
+                               "--port", "0", "--control", "disturbances.wave_components")
+    assert code == 2 and "disturbances.wave_components" in err and "fixed parameter" in err
 
 
 def test_a_real_time_factor_of_zero_is_refused(fmus_dir, tmp_path, capsys):

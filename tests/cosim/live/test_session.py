@@ -34,7 +34,7 @@ def test_a_scenario_without_a_known_set_point_asks_for_setpoint(fmus_dir):
 
 
 @pytest.mark.parametrize("dotted, words", [
-    ("disturbances.sea_state", "fixed parameter"),            # built at initialization
+    ("disturbances.wave_components", "fixed parameter"),      # built at initialization
     ("ship.rudder_order", "is connected"),                   # a connection overwrites it
     ("ship.heading", "output"),
     ("autopilot.no_such_variable", "no_such_variable"),
