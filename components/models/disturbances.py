@@ -43,11 +43,11 @@ from __future__ import annotations
 import math
 
 from . import current as current_mod
+from . import wave_filter as wave_filter_mod
 from . import waves as waves_mod
 from . import wind as wind_mod
 from .errors import ParameterError
 from .noise import BandLimitedWhiteNoise
-from . import wave_filter as wave_filter_mod
 from .wave_filter import WaveFilter
 
 KNOT = 1852.0 / 3600.0
