@@ -17,7 +17,7 @@ from cosim.core import system as system_mod
 from cosim.errors import ScenarioError
 from cosim.live import session as session_mod
 from tests.support.live import SETPOINT, live_loop
-from tests.support.scenarios import build_scenario
+from tests.support.scenarios import build_scenario, read_columns
 
 
 def test_the_heading_set_point_is_found_from_the_scenario_and_added_to_the_logged_columns(fmus_dir):
@@ -216,3 +216,83 @@ def test_signals_are_found_from_the_metrics_and_the_logged_variables(fmus_dir):
     data["logging"]["variables"].remove("ship.position_east")
     system = system_mod.build(build_scenario(data), fmus_dir)
     assert [role for role, *_ in session_mod.signals(system)] == ["heading", "rudder_order", "rudder_angle", "north"]
+
+
+SEA_STATE = "disturbances.sea_state"
+
+
+def sea_loop(**top):
+    """live_loop with a wave filter that follows the sea state, logging its heading disturbance."""
+    data = live_loop(**top)
+    data["components"]["disturbances"]["parameters"] = {"wave_filter_tuning": "sea_state"}
+    data["logging"]["variables"].append("disturbances.heading_disturbance")
+    return data
+
+
+def renamed(data, old, new):
+    """The scenario data with component ``old`` called ``new`` everywhere."""
+    text = json.dumps(data).replace(f'"{old}"', f'"{new}"').replace(f'"{old}.', f'"{new}.')
+    return json.loads(text)
+
+
+def test_a_sea_state_control_is_found_by_the_model_description_whatever_the_component_is_called(fmus_dir):
+    data = renamed(sea_loop(), "disturbances", "weather")
+    scenario, setpoint, _ = session_mod.prepare(build_scenario(data), fmus_dir)
+    assert "weather.sea_state" in scenario.logging.variables  # the CSV shows the sea state
+    session = session_mod.LiveSession(simulation.Simulation(scenario, fmus=fmus_dir), setpoint)  # not run
+    described = {c["variable"]: c for c in session.describe()["controls"]}
+    assert described["weather.sea_state"] == {"key": "weather.sea_state", "variable": "weather.sea_state", "unit": "",
+                                              "label": "sea state", "type": "Integer", "min": 0.0, "max": 9.0}
+
+
+def test_a_scenario_without_a_tunable_sea_state_gets_no_sea_state_control(fmus_dir):
+    data = live_loop()
+    del data["components"]["disturbances"]
+    data["order"].remove("disturbances")
+    data["connections"] = [c for c in data["connections"] if "disturbances" not in c["from"] + c["to"]]
+    scenario, setpoint, _ = session_mod.prepare(build_scenario(data), fmus_dir)
+    session = session_mod.LiveSession(simulation.Simulation(scenario, fmus=fmus_dir), setpoint)  # not run
+    assert [c["key"] for c in session.describe()["controls"]] == ["setpoint"]
+
+
+def test_a_sea_state_change_from_the_page_is_a_scenario_event_at_that_tick_and_changes_the_waves(fmus_dir, tmp_path):
+    scenario, setpoint, _ = session_mod.prepare(build_scenario(sea_loop()), fmus_dir)
+    sim = simulation.Simulation(scenario, fmus=fmus_dir, out=tmp_path / "live")
+    session = session_mod.LiveSession(sim, setpoint, real_time=1e6, start_paused=False)
+    sim.pacing = session
+
+    def progress(tick, total):
+        if tick == 100:  # queued after step 100 ends: reaches the FMUs before step 101
+            threading.Thread(target=session.command, args=("set", SEA_STATE, 8)).start()
+    sim.initialize()
+    sim.run(progress=progress)
+    [change] = sim.metadata["live"]["changes"]
+    assert change["variable"] == SEA_STATE and change["value"] == 8 and change["page_value"] == 8.0
+    tick = change["tick"]
+
+    data = sea_loop()
+    data["logging"]["variables"] += [SETPOINT, SEA_STATE]
+    data["events"].append({"time": round(tick * 0.1, 10), "set": {SEA_STATE: 8}})
+    planned = simulation.run(build_scenario(data), fmus=fmus_dir, out=tmp_path / "event")
+    assert sim.result_csv.read_bytes() == planned.result_csv.read_bytes()
+
+    data = sea_loop()
+    data["logging"]["variables"] += [SETPOINT, SEA_STATE]
+    calm = simulation.run(build_scenario(data), fmus=fmus_dir, out=tmp_path / "calm")
+    live_rows, calm_rows = read_columns(sim.result_csv), read_columns(calm.result_csv)
+    assert live_rows[SEA_STATE][:tick + 1] == calm_rows[SEA_STATE][:tick + 1] == [4.0] * (tick + 1)
+    assert set(live_rows[SEA_STATE][tick + 1:]) == {8.0}
+    wave = "disturbances.heading_disturbance"
+    assert live_rows[wave][:tick + 1] == calm_rows[wave][:tick + 1]
+    rms = [math.sqrt(sum(v * v for v in rows[wave][tick + 1:]) / len(rows[wave][tick + 1:])) for rows in (live_rows, calm_rows)]
+    assert rms[0] > 3 * rms[1]  # sea state 8 (H13 7.4 m) against 4 (1.2 m): std ~ H13
+
+
+@pytest.mark.parametrize("value, words", [(12, "outside its declared range 0..9"), (-1, "outside its declared range 0..9"),
+                                          (2.5, "is an Integer: 2.5 is not a whole number")])
+def test_a_sea_state_the_fmu_would_refuse_is_refused_by_the_page_in_words(fmus_dir, value, words):
+    scenario, setpoint, _ = session_mod.prepare(build_scenario(sea_loop()), fmus_dir)
+    session = session_mod.LiveSession(simulation.Simulation(scenario, fmus=fmus_dir), setpoint)  # not run
+    with pytest.raises(ScenarioError, match=re.escape(words)) as error:
+        session.command("set", SEA_STATE, value)
+    assert SEA_STATE in str(error.value)
