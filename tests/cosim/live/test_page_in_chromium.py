@@ -1,7 +1,8 @@
 """The live page in headless Chromium (Debian's chromium and chromium-driver, driven by selenium):
 ``nfad run --live`` in a subprocess, the page loads, its plots grow while the run goes, a set
-point typed on the page changes the ordered heading in the result CSV, Stop ends the run with
-what it computed, and a screenshot of it is a real picture of the page. Every wait is on a
+point and a sea state typed on the page change the ordered heading and the sea state in the
+result CSV and are in the metadata, Stop ends the run with what it computed, and a screenshot
+of it is a real picture of the page. Every wait is on a
 condition with a generous timeout."""
 from __future__ import annotations
 
@@ -43,6 +44,10 @@ def chromium():
     # by a load of 12 on 2 cores missed that once; a command may take up to 600 s here, the
     # conditions below bound the test's waits
     driver.command_executor._client_config.timeout = 600
+    # a synchronous script (the tests' `return window.live.time`) is given 30 s by default: at a
+    # load of 9 on 2 cores, Chromium's main thread, redrawing three plots, missed that once
+    # (2026-12-16, "script timeout" 30 s after a Resume); the conditions below bound the waits
+    driver.set_script_timeout(300)
     return driver
 
 
@@ -98,10 +103,22 @@ def picture_checks(png: bytes, driver):
     assert blue > 200, f"{blue} pixels of the heading line's colour"
 
 
-def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_result_csv(fmus_dir, tmp_path):
+SEA_STATE = "disturbances.sea_state"
+
+
+def set_on_page(driver, key, value):
+    box = driver.find_element("id", f"value-{key}")
+    box.clear()
+    box.send_keys(str(value))
+    driver.find_element("id", f"set-{key}").click()
+
+
+def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_and_sea_state_reach_the_result_csv(fmus_dir, tmp_path):
     # 600 s at twice real time: the run would last 5 min, so that a page slowed down by a loaded
     # machine still pauses it mid-run; the test ends it with Stop once it has what it checks
-    scenario = write_toml(tmp_path / "live_loop.toml", live_loop(stop_time=600.0))
+    data = live_loop(stop_time=600.0)
+    data["components"]["disturbances"]["parameters"] = {"wave_filter_tuning": "sea_state"}  # waves follow it
+    scenario = write_toml(tmp_path / "live_loop.toml", data)
     out = tmp_path / "out"
     run = LiveRun(scenario, fmus_dir, out, "--real-time", "2")
     driver = None
@@ -121,11 +138,14 @@ def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_re
         assert plotted >= 100 and plotted == driver.execute_script("return window.live.points")
         assert driver.execute_script("return document.getElementById('track').data[0].x.length") == plotted
 
-        box = driver.find_element("id", "value-setpoint")
-        box.clear()
-        box.send_keys("80")
-        driver.find_element("id", "set-setpoint").click()
+        set_on_page(driver, "setpoint", 80)
         until(driver, "window.live.changes === 1", what="the change recorded")
+        assert driver.execute_script("return window.live.error") is None
+        set_on_page(driver, SEA_STATE, 12)  # outside Table 2.1: refused by the page, in words
+        until(driver, "window.live.error !== null", what="the refusal")
+        assert "outside its declared range 0..9" in driver.execute_script("return window.live.error")
+        set_on_page(driver, SEA_STATE, 7)
+        until(driver, "window.live.changes === 2", what="the sea-state change recorded")
         assert driver.execute_script("return window.live.error") is None
 
         driver.find_element("id", "resume").click()
@@ -148,12 +168,15 @@ def test_the_live_page_plots_the_run_as_it_goes_and_its_set_point_reaches_the_re
     meta = json.loads((out / "live_loop.metadata.json").read_text())
     assert meta["status"] == "stopped" and meta["live"]["stopped_from_page"]
     assert meta["time_reached"] >= paused_at + 30
-    [change] = meta["live"]["changes"]
+    change, sea = meta["live"]["changes"]
     assert change["variable"] == SETPOINT and change["page_value"] == 80.0
     assert change["time"] == pytest.approx(paused_at, abs=0.11)
+    assert sea["variable"] == SEA_STATE and sea["value"] == 7 and sea["tick"] == change["tick"]
+    assert meta["live"]["controls"][SEA_STATE] == SEA_STATE
     columns = read_columns(out / "live_loop.csv")
-    rows = list(zip(columns["time"], columns[SETPOINT]))
-    before = [value for t, value in rows if t <= change["time"]]
-    after = [value for t, value in rows if t > change["time"]]
-    assert before == pytest.approx([math.radians(50.0)] * len(before))
-    assert len(after) > 0 and after == pytest.approx([math.radians(80.0)] * len(after))
+    for variable, old, new in ((SETPOINT, math.radians(50.0), math.radians(80.0)), (SEA_STATE, 4, 7)):
+        rows = list(zip(columns["time"], columns[variable]))
+        before = [value for t, value in rows if t <= change["time"]]
+        after = [value for t, value in rows if t > change["time"]]
+        assert before == pytest.approx([old] * len(before))
+        assert len(after) > 0 and after == pytest.approx([new] * len(after))
