@@ -17,6 +17,8 @@ Paper mapping (MSc paper, section 2.3 and chapter 5, Simulink listing "backstep5
 * ``wave_model = "filter"`` (default, eq. 54-55): the 2nd-order wave filter driven by
   band-limited white noise (listing: Cov 1e-5, Ts 0.5); its output is
   ``heading_disturbance``, added to the measured heading as in the listing ("Sum8").
+  ``wave_filter_tuning = "sea_state"`` (an option; the paper's filter ignores the sea state)
+  moves eq. 55's coefficients to the sea state's H13 along the ITTC spectrum (wave_filter.py).
 * ``wave_model = "spectral"`` (eq. 26-36): equal-energy components of the ITTC or
   China coastal spectrum; elevation, yaw moment (eq. 35) and its equivalent rudder
   (eq. 36), which is added to ``disturbance_rudder``.
@@ -30,6 +32,16 @@ Random streams: ``gust_seed`` (default ``seed``) drives the gusts, ``wave_seed``
 uses the same seed (23341) for both; set ``gust_seed = wave_seed`` to reproduce that
 (identical standard-normal sequences). Noise runs on its own clock from the
 ``t0`` of :meth:`initialize`, so results do not depend on the host step.
+
+The sea during a run: ``sea_state`` and ``significant_wave_height`` (Table 2.1 -> H13) are
+tunable; a change is seen by the next :meth:`advance`, which re-derives the wave model from
+the step's start on (``SpectralWaves.retune``: the ITTC components' frequencies and
+amplitudes, eq. 33-34; ``WaveFilter.retune``: the ``"sea_state"`` filter's coefficients).
+Nothing is re-drawn: the spectral phases and the noise streams are the ones drawn from the
+seeds at initialization, and the components' phases / the filter's state run on from
+their values at the change, so the same change at the same tick gives the same run. With
+the China coastal spectrum a ``wind_speed`` change does the same (eq. 32). A change the
+chosen wave model does not use is reported by :meth:`step_warning` (logged by the FMU).
 
 Default windage areas (the paper gives none) are estimates for the 189 m ship:
 lateral ~ 189 m x 8 m freeboard + 30 m x 15 m superstructure ~ 2000 m^2, frontal
