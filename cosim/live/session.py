@@ -220,7 +220,7 @@ class LiveSession:
         self.sim = sim
         self.pacer = RealTime(real_time)
         system = sim.system
-        self.controls = {"setpoint": control(system, setpoint, "setpoint", "set point")}
+        self.controls = {"setpoint": control(system, setpoint, "setpoint", "set point", "heading set point")}
         for dotted in controls:
             self.controls[dotted] = control(system, dotted, dotted, "control")
         sea_states = find_sea_states(system)

@@ -19,6 +19,8 @@ from cosim.live import session as session_mod
 from tests.support.live import SETPOINT, live_loop
 from tests.support.scenarios import build_scenario, read_columns
 
+SEA_STATE = "disturbances.sea_state"  # found by the modelDescription: logged by every live run of live_loop
+
 
 def test_the_heading_set_point_is_found_from_the_scenario_and_added_to_the_logged_columns(fmus_dir):
     scenario, setpoint, controls = session_mod.prepare(build_scenario(live_loop()), fmus_dir)
@@ -46,19 +48,26 @@ def test_a_control_that_cannot_change_during_a_run_is_refused_naming_it(fmus_dir
     assert dotted.split(".")[0] in str(error.value) or dotted in str(error.value)
 
 
-def test_a_set_point_change_is_applied_like_a_scenario_event_at_that_tick(fmus_dir, tmp_path):
-    """The page's change is queued by another thread and applied between two steps: the CSV is
-    byte-identical to a run whose scenario has that event, and the change is in the metadata."""
-    scenario, setpoint, _ = session_mod.prepare(build_scenario(live_loop()), fmus_dir)
+def run_with_a_page_change(fmus_dir, tmp_path, data, key, value):
+    """A live run (as fast as possible) whose page sets ``key`` to ``value`` from another thread
+    once step 100 has ended (it reaches the FMUs before step 101 or later); the closed Simulation."""
+    scenario, setpoint, _ = session_mod.prepare(build_scenario(data), fmus_dir)
     sim = simulation.Simulation(scenario, fmus=fmus_dir, out=tmp_path / "live")
     session = session_mod.LiveSession(sim, setpoint, real_time=1e6, start_paused=False)
     sim.pacing = session
 
     def progress(tick, total):
-        if tick == 100:  # queued after step 100 ends: reaches the FMUs before step 101
-            threading.Thread(target=session.command, args=("set", "setpoint", 80.0)).start()
+        if tick == 100:
+            threading.Thread(target=session.command, args=("set", key, value)).start()
     sim.initialize()
-    sim.run(progress=lambda tick, total: progress(tick, total))
+    sim.run(progress=progress)
+    return sim
+
+
+def test_a_set_point_change_is_applied_like_a_scenario_event_at_that_tick(fmus_dir, tmp_path):
+    """The page's change is queued by another thread and applied between two steps: the CSV is
+    byte-identical to a run whose scenario has that event, and the change is in the metadata."""
+    sim = run_with_a_page_change(fmus_dir, tmp_path, live_loop(), "setpoint", 80.0)
     changes = sim.metadata["live"]["changes"]
     assert len(changes) == 1
     tick = changes[0]["tick"]
@@ -66,7 +75,7 @@ def test_a_set_point_change_is_applied_like_a_scenario_event_at_that_tick(fmus_d
     assert changes[0]["value"] == pytest.approx(math.radians(80.0)) and changes[0]["unit"] == "rad"
 
     data = live_loop()
-    data["logging"]["variables"].append(SETPOINT)
+    data["logging"]["variables"] += [SETPOINT, SEA_STATE]  # the live run logs both
     data["events"].append({"time": round(tick * 0.1, 10), "set": {SETPOINT: {"value": 80.0, "unit": "deg"}}})
     planned = simulation.run(build_scenario(data), fmus=fmus_dir, out=tmp_path / "event")
     assert sim.result_csv.read_bytes() == planned.result_csv.read_bytes()
@@ -186,7 +195,10 @@ def test_the_page_and_its_plotting_library_are_served_locally(fmus_dir, tmp_path
     assert "://" not in pages["html"].replace("http://www.w3.org", "")
     assert pages["js"][0] == 200 and pages["js"][1] > 1_000_000
     assert [s["role"] for s in pages["info"]["signals"]] == ["heading", "rudder_order", "rudder_angle", "north", "east"]
-    assert pages["info"]["controls"] == [{"key": "setpoint", "variable": SETPOINT, "unit": "deg"}]
+    assert pages["info"]["controls"] == [
+        {"key": "setpoint", "variable": SETPOINT, "unit": "deg", "label": "heading set point", "type": "Real",
+         "min": None, "max": None},
+        {"key": SEA_STATE, "variable": SEA_STATE, "unit": "", "label": "sea state", "type": "Integer", "min": 0.0, "max": 9.0}]
 
 
 def test_the_server_binds_to_127_0_0_1_by_default(fmus_dir, tmp_path):
@@ -217,8 +229,6 @@ def test_signals_are_found_from_the_metrics_and_the_logged_variables(fmus_dir):
     system = system_mod.build(build_scenario(data), fmus_dir)
     assert [role for role, *_ in session_mod.signals(system)] == ["heading", "rudder_order", "rudder_angle", "north"]
 
-
-SEA_STATE = "disturbances.sea_state"
 
 
 def sea_loop(**top):
@@ -256,16 +266,7 @@ def test_a_scenario_without_a_tunable_sea_state_gets_no_sea_state_control(fmus_d
 
 
 def test_a_sea_state_change_from_the_page_is_a_scenario_event_at_that_tick_and_changes_the_waves(fmus_dir, tmp_path):
-    scenario, setpoint, _ = session_mod.prepare(build_scenario(sea_loop()), fmus_dir)
-    sim = simulation.Simulation(scenario, fmus=fmus_dir, out=tmp_path / "live")
-    session = session_mod.LiveSession(sim, setpoint, real_time=1e6, start_paused=False)
-    sim.pacing = session
-
-    def progress(tick, total):
-        if tick == 100:  # queued after step 100 ends: reaches the FMUs before step 101
-            threading.Thread(target=session.command, args=("set", SEA_STATE, 8)).start()
-    sim.initialize()
-    sim.run(progress=progress)
+    sim = run_with_a_page_change(fmus_dir, tmp_path, sea_loop(), SEA_STATE, 8)
     [change] = sim.metadata["live"]["changes"]
     assert change["variable"] == SEA_STATE and change["value"] == 8 and change["page_value"] == 8.0
     tick = change["tick"]
