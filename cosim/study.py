@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .analysis import metrics
 from .analysis.evaluate import evaluate_run, headline
-from .analysis.plots import against_plot, column_units, deviation_plot, overlay_plots, run_plots
+from .analysis.plots import against_plot, deviation_plot, overlay_plots, run_plots
 from .analysis.tables import markdown_table
 from .core.metric_kinds import HEADLINE
 from .core.recorder import read_csv
@@ -21,7 +21,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
     _check_figures(scenario)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, runs, lines, cases, units = [], [], [], [], []
+    rows, runs, lines, cases = [], [], [], []
     for variant in scenario.variants:
         case = scenario.with_variant(variant)
         sim = Simulation(case, fmus=fmus, out=out / case.name)
@@ -33,7 +33,6 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
         rows.append(row)
         runs.append((variant, columns))
         cases.append((case, variant.label, columns))
-        units.append(column_units(sim.system))
     if scenario.compare is not None:
         lines += _compare_variants(scenario, runs, rows)
     keys = list(dict.fromkeys(k for r in rows for k in r))
@@ -47,7 +46,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
     lines.append(f"table: {table_csv}")
     lines.append(table_md.read_text())
     if plots:
-        lines += [f"plot: {p}" for p in _study_figures(scenario, cases, units, rows, out)]
+        lines += [f"plot: {p}" for p in _study_figures(scenario, cases, rows, out)]
     return lines
 
 
@@ -61,8 +60,10 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
         if variant.label == spec.reference:
             continue
         for signal in spec.signals:
+            unit = reference.units.get(signal)  # the other case's column in the reference's unit
+            theirs = columns.in_unit(signal, unit, assume=unit) if unit else columns[signal]
             result = metrics.tube_compare(reference["time"], reference[signal], columns["time"],
-                                                   columns[signal], spec.abs_tol, spec.rel_tol, spec.time_tol)
+                                          theirs, spec.abs_tol, spec.rel_tol, spec.time_tol)
             row[f"{signal}_max_deviation"] = result["max_deviation"]
             row[f"{signal}_in_tube"] = bool(result["passed"])
             lines.append(f"  {variant.label}: {signal}: {'inside' if result['passed'] else 'OUTSIDE'} the "
@@ -70,14 +71,14 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
     return lines
 
 
-def _study_figures(scenario: Scenario, cases: list, units: list, rows: list, out: Path) -> list[Path]:
+def _study_figures(scenario: Scenario, cases: list, rows: list, out: Path) -> list[Path]:
     """The study's figures (overlays, deviation from the reference, metrics against a
     parameter) and each case's own, titled with the case's label, not the study's."""
-    written = list(overlay_plots(scenario, cases, out, units))
-    written += [p for p in (deviation_plot(scenario, cases, out, units),
+    written = list(overlay_plots(scenario, cases, out))
+    written += [p for p in (deviation_plot(scenario, cases, out),
                             against_plot(scenario, scenario.variants, rows, out)) if p is not None]
-    for (case, label, columns), case_units in zip(cases, units):
-        written += run_plots(case, columns, out / case.name, case_units, title=f"{scenario.name}: {label}")
+    for case, label, columns in cases:
+        written += run_plots(case, columns, out / case.name, title=f"{scenario.name}: {label}")
     return written
 
 

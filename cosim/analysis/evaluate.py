@@ -27,7 +27,7 @@ from ..core.metric_kinds import HEADLINE, METRIC_UNITS
 from ..core.recorder import read_csv
 from ..errors import UnitError
 from . import metrics
-from .plots import column_units, run_plots
+from .plots import run_plots
 
 
 def _course_keeping(scenario, t, col, spec):
@@ -108,5 +108,5 @@ def after_run(sim, plots: bool = True) -> list[str]:
     lines = [f"metrics: {path}"]
     lines += [f"  {kind}.{key} = {value:.6g}" for kind, key, value in headline(results)]
     if plots:
-        lines += [f"plot: {p}" for p in run_plots(scenario, columns, sim.out, column_units(sim.system))]
+        lines += [f"plot: {p}" for p in run_plots(scenario, columns, sim.out)]
     return lines

@@ -11,8 +11,10 @@ report (docs/figures.md). matplotlib is imported when a plot is drawn (Agg backe
   with the tolerance, so a 3e-7 rad difference is as visible as a 0.1 rad one.
 * ``against_plot``: a study's metrics against a parameter its cases set (sea_states).
 
-Every logged column is read in the unit it was logged in (``column_units``) and converted to
-the unit drawn (``in_unit``), so a heading logged in deg is not converted twice.
+Every logged column is read in the unit it was logged in and converted to the unit drawn by
+``cosim.core.columns.Columns.in_unit``, the conversion the metrics use too: ``columns`` is
+what ``cosim.core.recorder.read_csv`` gives (units from the run's metadata), so a heading
+logged in deg is drawn as it is, not converted twice.
 """
 from __future__ import annotations
 
@@ -23,8 +25,9 @@ from typing import Optional
 
 import numpy as np
 
-from ..core import units as _units
+from ..core.columns import Columns
 from ..core.scenario import Scenario, slug
+from ..errors import UnitError
 
 STYLES = ("-", "--", "-.", ":")
 
@@ -70,26 +73,23 @@ def plain(name: str) -> str:
 
 # --- units -------------------------------------------------------------------------------
 
-def column_units(system) -> dict:
-    """{logged column: its unit} of a built System: the logging table's unit where it gives
-    one, else the logged variable's declared unit (None: none declared)."""
-    asked = {column: unit for column, _, unit in system.scenario.logging.columns()}
-    return {column: asked.get(column) or e.variable.unit
-            for (column, _), e in zip(system.columns, system.logged)}
+# the unit each drawn quantity is taken in where a column's unit is not known (a CSV without
+# its metadata, a plain dict): SI, what the project's FMUs declare
+_ASSUMED = {"deg": "rad", "deg/s": "rad/s", "rad": "rad", "rad/s": "rad/s", "m": "m"}
 
 
-def in_unit(columns: dict, units: Optional[dict], name: str, wanted: str) -> np.ndarray:
-    """Logged column ``name`` in unit ``wanted``, from the unit it was logged in
-    (``units[name]``). A column without a known unit is taken as SI (rad, rad/s, m: what the
-    project's FMUs declare). The one unit conversion of the plots."""
-    values = np.asarray(columns[name], dtype=float)
-    have = (units or {}).get(name)
-    if have == wanted:
-        return values
-    target = _units.resolve(wanted, {})
-    if have is None:
-        return (values - target.offset) / target.factor
-    return _units.conversion(have, {}, wanted, {}, f"plot of column {name!r}")(values)
+def _table(columns) -> Columns:
+    """``columns`` as a :class:`Columns` (a plain dict: units unknown)."""
+    return columns if isinstance(columns, Columns) else Columns(columns)
+
+
+def _drawn(columns: Columns, name: str, wanted: str) -> np.ndarray:
+    """Column ``name`` in the unit drawn, by ``Columns.in_unit`` (the one conversion of
+    metrics and plots); a column of unknown unit is taken in SI (``_ASSUMED``)."""
+    try:
+        return columns.in_unit(name, wanted, assume=_ASSUMED.get(wanted, wanted))
+    except UnitError as error:
+        raise UnitError(f"plot: {error}") from None
 
 
 # --- helpers -----------------------------------------------------------------------------
@@ -158,11 +158,12 @@ def _zoom(ax, plots, setpoint: float, traces: list) -> None:
 
 # --- one run -----------------------------------------------------------------------------
 
-def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict] = None,
-              title: Optional[str] = None) -> list[Path]:
-    """A figure per metric kind (``<name>_<kind>.png``) and the track (``<name>_track.png``);
-    ``title`` heads them (default: the scenario's description); the files written."""
+def run_plots(scenario: Scenario, columns: dict, out: Path, title: Optional[str] = None) -> list[Path]:
+    """A figure per metric kind (``<name>_<kind>.png``) and the track (``<name>_track.png``)
+    of a run's ``columns`` (a :class:`Columns`: each converted from its unit); ``title``
+    heads them (default: the scenario's description); the files written."""
     plt = _pyplot()
+    columns = _table(columns)
     out = Path(out)
     title = title or scenario.description or scenario.name
     written = []
@@ -175,7 +176,7 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
             (["rudder"] if actual or order else [])
         fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(9, 2.6 + 2.2 * len(panels)), squeeze=False)
         axes = dict(zip(panels, axes[:, 0]))
-        heading = in_unit(columns, units, spec["heading"], "deg")
+        heading = _drawn(columns, spec["heading"], "deg")
         ax = axes["heading"]
         ax.plot(t, heading, c="tab:blue", lw=1.2, label=plain(spec["heading"]))
         if "setpoint_deg" in spec:
@@ -189,7 +190,7 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
         ax.set_ylabel("heading [deg]")
         if "yaw_rate" in spec:
             ay = axes["yaw_rate"]
-            ay.plot(t, in_unit(columns, units, spec["yaw_rate"], "deg/s"), c="tab:purple", lw=1.2,
+            ay.plot(t, _drawn(columns, spec["yaw_rate"], "deg/s"), c="tab:purple", lw=1.2,
                     label=plain(spec["yaw_rate"]))
             ay.axhline(0.0, c="k", lw=0.5)
             ay.set_ylabel("yaw rate [deg/s]")
@@ -200,9 +201,9 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
         if "rudder" in axes:
             ar = axes["rudder"]
             if actual:
-                ar.plot(t, in_unit(columns, units, actual, "deg"), c="tab:blue", lw=1.2, label="rudder angle (actual)")
+                ar.plot(t, _drawn(columns, actual, "deg"), c="tab:blue", lw=1.2, label="rudder angle (actual)")
             if order:
-                ar.step(t, in_unit(columns, units, order, "deg"), where="post", c="tab:orange", ls="--", lw=1.0,
+                ar.step(t, _drawn(columns, order, "deg"), where="post", c="tab:orange", ls="--", lw=1.0,
                         label="rudder order")
             ar.set_ylabel("rudder [deg]")
         for name, ax in axes.items():
@@ -216,24 +217,24 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
         fig.tight_layout()
         written.append(_save(fig, out / f"{scenario.name}_{kind}.png", plt))
         if {"north", "east"} <= spec.keys():
-            written.append(track_plot(scenario, columns, kind, spec, out, title, units))
+            written.append(track_plot(scenario, columns, kind, spec, out, title))
     return written
 
 
-def track_plot(scenario: Scenario, columns: dict, kind: str, spec: dict, out: Path, title: str,
-               units: Optional[dict] = None) -> Path:
+def track_plot(scenario: Scenario, columns: dict, kind: str, spec: dict, out: Path, title: str) -> Path:
     """North against east with the start marker; for a turning circle the execute point, the
     advance, transfer (at 90 deg) and tactical diameter (at 180 deg) of ``metrics.turning_circle``."""
     plt = _pyplot()
+    columns = _table(columns)
     t = np.asarray(columns["time"], dtype=float)
-    north = in_unit(columns, units, spec["north"], "m")
-    east = in_unit(columns, units, spec["east"], "m")
+    north = _drawn(columns, spec["north"], "m")
+    east = _drawn(columns, spec["east"], "m")
     fig, ax = plt.subplots(figsize=(9.5, 7))
     ax.plot(east, north, c="tab:blue", lw=1.2, label="track (midship)")
     ax.plot(east[0], north[0], "o", c="tab:green", ms=8, label=f"start (t = {t[0]:g} s)")
     ax.plot(east[-1], north[-1], "s", c="tab:red", ms=6, label=f"end (t = {t[-1]:g} s)")
     if kind == "turning_circle":
-        _turning_annotations(ax, t, north, east, in_unit(columns, units, spec["heading"], "rad"), spec)
+        _turning_annotations(ax, t, north, east, _drawn(columns, spec["heading"], "rad"), spec)
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -288,14 +289,13 @@ def _figure_file(scenario: Scenario, title: Optional[str], what: str) -> str:
     return f"{scenario.name}_{what}.png"
 
 
-def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[list] = None) -> list[Path]:
+def overlay_plots(scenario: Scenario, runs: list, out: Path) -> list[Path]:
     """The heading of every case on one axes and the rudder of every case (a panel each,
-    actual angle and order); ``runs`` [(case scenario, label, columns)], ``units`` a
-    ``column_units`` per run. Titles from ``[plots]`` (Fig. 5.2 / 5.3 for steering_step)."""
+    actual angle and order); ``runs`` [(case scenario, label, columns)], each case's
+    columns a :class:`Columns`. Titles from ``[plots]`` (Fig. 5.2 / 5.3 for steering_step)."""
     plt = _pyplot()
     out = Path(out)
-    units = units or [None] * len(runs)
-    cases = [(case, label, columns, u, kind_spec) for (case, label, columns), u in zip(runs, units)
+    cases = [(case, label, _table(columns), kind_spec) for case, label, columns in runs
              if (kind_spec := next(((k, s) for k, s in case.metrics.items() if "heading" in s), None))]
     if not cases:
         return []
@@ -309,9 +309,9 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[lis
     fig, ax = plt.subplots(figsize=(10, 5.5))
     traces = []
     setpoint = None
-    for i, (case, label, columns, u, (kind, spec)) in enumerate(cases):
+    for i, (case, label, columns, (kind, spec)) in enumerate(cases):
         t = np.asarray(columns["time"], dtype=float)
-        y = in_unit(columns, u, spec["heading"], "deg")
+        y = _drawn(columns, spec["heading"], "deg")
         ax.plot(t, y, label=label, **style(i))
         traces.append((t, y, style(i)))
         if "setpoint_deg" in spec:
@@ -328,19 +328,19 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[lis
     fig.tight_layout()
     written.append(_save(fig, out / _figure_file(scenario, plots.heading_figure, "heading"), plt))
 
-    rudders = [(c, label, columns, u, _rudder_columns(c, kind, spec))
-               for c, label, columns, u, (kind, spec) in cases]
-    rudders = [r for r in rudders if any(r[4])]
+    rudders = [(c, label, columns, _rudder_columns(c, kind, spec))
+               for c, label, columns, (kind, spec) in cases]
+    rudders = [r for r in rudders if any(r[3])]
     if rudders:
         fig, axes = plt.subplots(len(rudders), 1, sharex=True, sharey=True,
                                  figsize=(10, 1.2 + 2.2 * len(rudders)), squeeze=False)
-        for i, ((case, label, columns, u, (actual, order)), ax) in enumerate(zip(rudders, axes[:, 0])):
+        for i, ((case, label, columns, (actual, order)), ax) in enumerate(zip(rudders, axes[:, 0])):
             t = np.asarray(columns["time"], dtype=float)
             c = colours[[x[1] for x in cases].index(label) % len(colours)]
             if actual:
-                ax.plot(t, in_unit(columns, u, actual, "deg"), c=c, lw=1.2, label=f"{label}: rudder angle (actual)")
+                ax.plot(t, _drawn(columns, actual, "deg"), c=c, lw=1.2, label=f"{label}: rudder angle (actual)")
             if order:
-                ax.step(t, in_unit(columns, u, order, "deg"), where="post", c="k", ls="--", lw=0.8,
+                ax.step(t, _drawn(columns, order, "deg"), where="post", c="k", ls="--", lw=0.8,
                         label=f"{label}: rudder order")
             ax.set_ylabel("rudder [deg]")
             ax.grid(True, alpha=0.3)
@@ -352,29 +352,26 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[lis
     return written
 
 
-def deviation_plot(scenario: Scenario, runs: list, out: Path, units: Optional[list] = None) -> Optional[Path]:
+def deviation_plot(scenario: Scenario, runs: list, out: Path) -> Optional[Path]:
     """|signal - reference| of every case of ``[compare]``, on the reference's times, a panel
     per signal on a log axis, with the tube's abs_tol: ``<name>_deviation.png``."""
     spec = scenario.compare
     if spec is None:
         return None
     plt = _pyplot()
-    units = units or [None] * len(runs)
-    by_label = {label: (columns, u) for (_, label, columns), u in zip(runs, units)}
-    ref, ref_units = by_label[spec.reference]
+    by_label = {label: _table(columns) for _, label, columns in runs}
+    ref = by_label[spec.reference]
     others = [label for _, label, _ in runs if label != spec.reference]
     fig, axes = plt.subplots(len(spec.signals), 1, sharex=True, figsize=(10, 1.5 + 2.6 * len(spec.signals)),
                              squeeze=False)
     tr = np.asarray(ref["time"], dtype=float)
     for signal, ax in zip(spec.signals, axes[:, 0]):
-        unit = (ref_units or {}).get(signal) or ""
+        unit = ref.units.get(signal) or ""
         yr = np.asarray(ref[signal], dtype=float)
         floor = spec.abs_tol * 1e-9
         for i, label in enumerate(others):
-            columns, u = by_label[label]
-            y = np.asarray(columns[signal], dtype=float)
-            if (u or {}).get(signal) != (ref_units or {}).get(signal) and u and ref_units:
-                y = in_unit(columns, u, signal, ref_units[signal])
+            columns = by_label[label]
+            y = columns.in_unit(signal, unit, assume=unit) if unit else np.asarray(columns[signal], dtype=float)
             dev = np.abs(np.interp(tr, np.asarray(columns["time"], dtype=float), y) - yr)
             worst = float(np.max(dev)) if dev.size else math.nan
             ax.semilogy(tr, np.maximum(dev, floor), ls=STYLES[i % len(STYLES)], lw=1.1,

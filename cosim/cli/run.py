@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import contextlib
-import csv
 import sys
 from pathlib import Path
 
@@ -346,51 +345,17 @@ def cmd_inspect(args) -> int:
 
 
 def _read_columns(path):
-    import numpy as np
-
+    """A result CSV as :class:`cosim.core.columns.Columns` (each column's unit from the
+    <name>.metadata.json beside it; unknown without it)."""
+    from ..core.recorder import read_csv
     from ..errors import ScenarioError
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
+    try:
+        columns = read_csv(path)
+    except (ValueError, IndexError) as error:
+        raise ScenarioError(f"{path}: not a result CSV ({error or 'empty'})") from None
+    if not len(columns.get("time", ())):
         raise ScenarioError(f"{path}: no rows")
-    try:
-        return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
-    except (ValueError, TypeError) as error:
-        raise ScenarioError(f"{path}: {error}") from None
-
-
-def column_units(csv_path: Path) -> dict:
-    """column -> unit of a result CSV, from the <name>.metadata.json beside it (the logged
-    variables' units, or the unit each was logged in); {} where that cannot be told."""
-    import json
-
-    from ..core.model_description import read
-    from ..core.scenario import Logging
-    from ..errors import ScenarioError
-    meta_path = csv_path.with_name(csv_path.name[:-len(".csv")] + ".metadata.json") \
-        if csv_path.name.endswith(".csv") else None
-    if meta_path is None or not meta_path.is_file():
-        return {}
-    try:
-        meta = json.loads(meta_path.read_text())
-        if isinstance(meta.get("units"), dict):  # a master that writes them
-            return {k: v for k, v in meta["units"].items() if isinstance(v, str)}
-        logging = Logging.model_validate(meta["scenario_definition"].get("logging") or {})
-        fmus = {name: entry["path"] for name, entry in meta.get("fmus", {}).items()}
-    except (ValueError, KeyError, TypeError, AttributeError):
-        return {}
-    units, interfaces = {}, {}
-    for column, dotted, unit in logging.columns():
-        component, _, variable = dotted.partition(".")
-        if unit is None and component in fmus:
-            try:
-                interface = interfaces.get(component) or interfaces.setdefault(component, read(fmus[component]))
-                unit = interface.variables[variable].unit if variable in interface.variables else None
-            except ScenarioError:
-                unit = None
-        if unit:
-            units[column] = unit
-    return units
+    return columns
 
 
 def cmd_compare(args) -> int:
@@ -404,11 +369,12 @@ def cmd_compare(args) -> int:
     if missing:
         raise ScenarioError(f"signal(s) {', '.join(map(repr, missing))} not in both files (common: "
                             f"{', '.join(k for k in ref if k != 'time' and k in other) or 'none'})")
-    units, theirs = column_units(args.reference), column_units(args.result)
-    clash = [f"{n} ({units[n]} vs {theirs[n]})" for n in signals if n in units and n in theirs and units[n] != theirs[n]]
-    if clash:
-        raise ScenarioError(f"{args.result}: logged in other units than {args.reference}: {', '.join(clash)}; "
-                            f"log both in one unit ([logging.variables] column = {{ variable, unit }})")
+    converted = {}  # a signal logged in another unit than the reference's: converted to the reference's
+    for name in signals:
+        unit, theirs = ref.units.get(name), other.units.get(name)
+        if unit and theirs and unit != theirs:
+            other[name] = other.in_unit(name, unit)
+            converted[name] = theirs
     failed = False
     width = max(len(n) for n in signals)
     print(f"tube: abs_tol {args.abs_tol:g} (in each signal's unit) + rel_tol {args.rel_tol:g} * |reference|, "
@@ -417,6 +383,7 @@ def cmd_compare(args) -> int:
         r = tube_compare(ref["time"], ref[name], other["time"], other[name], abs_tol=args.abs_tol,
                          rel_tol=args.rel_tol, time_tol=args.time_tol)
         failed |= not r["passed"]
-        unit = units.get(name) or theirs.get(name) or "(unit unknown)"
-        print(f"{'ok  ' if r['passed'] else 'FAIL'} {name:{width}s}  max deviation {r['max_deviation']:.3g} {unit}")
+        unit = ref.units.get(name) or other.units.get(name) or "(unit unknown)"
+        note = f" (the result's {converted[name]} converted)" if name in converted else ""
+        print(f"{'ok  ' if r['passed'] else 'FAIL'} {name:{width}s}  max deviation {r['max_deviation']:.3g} {unit}{note}")
     return EXIT_COMPARE_FAILED if failed else EXIT_OK

@@ -3,6 +3,7 @@ of the figures (axes, labels, lines, annotations, data ranges), never their pixe
 figures are caught as they are saved."""
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 from types import SimpleNamespace
@@ -13,7 +14,10 @@ import pytest
 from cosim import study
 from cosim.analysis import plots
 from cosim.core import system
+from cosim.core.columns import Columns
+from cosim.core.recorder import read_csv
 from cosim.core.scenario import ScenarioError, from_dict, load
+from cosim.errors import UnitError
 from cosim.sweep import plots as sweep_plots
 from tests.support.scenarios import build_scenario, ship_alone_dict
 
@@ -84,27 +88,62 @@ def turning_scenario(rudder: bool = True):
 
 # --- units ---------------------------------------------------------------------------------
 
-def test_a_column_is_converted_from_the_unit_it_was_logged_in():
-    columns = {"a": np.array([math.pi]), "b": np.array([180.0])}
-    assert plots.in_unit(columns, {"a": "rad"}, "a", "deg")[0] == pytest.approx(180.0)
-    assert plots.in_unit(columns, {"b": "deg"}, "b", "deg")[0] == 180.0
-    assert plots.in_unit(columns, {"b": "deg"}, "b", "rad")[0] == pytest.approx(math.pi)
-    assert plots.in_unit(columns, {}, "a", "deg")[0] == pytest.approx(180.0)  # no unit known: SI
-    assert plots.in_unit({"v": np.array([1.0])}, {"v": "kn"}, "v", "m/s")[0] == pytest.approx(1852 / 3600)
+def test_a_column_is_drawn_converted_from_the_unit_it_was_logged_in_by_columns_in_unit(tmp_path, saved):
+    columns = course_change_columns(deg=True)
+    table = Columns(columns, {"ship.heading": "deg", "autopilot.rudder_order": "rad", "ship.rudder_angle": "rad"})
+    plots.run_plots(course_scenario(), table, tmp_path)
+    heading_ax, rudder_ax = saved["cc_course_keeping.png"].axes
+    np.testing.assert_array_equal(lines_of(heading_ax)["heading"].get_ydata(), columns["ship.heading"])
+    np.testing.assert_allclose(lines_of(rudder_ax)["rudder order"].get_ydata(),
+                               np.degrees(columns["autopilot.rudder_order"]), rtol=1e-15)
 
 
-def test_a_heading_logged_in_degrees_is_drawn_in_degrees_not_converted_twice(tmp_path, saved):
-    plots.run_plots(course_scenario(), course_change_columns(deg=True), tmp_path, units={"ship.heading": "deg"})
+def test_a_column_of_unknown_unit_is_drawn_as_si_and_one_of_another_quantity_is_refused(tmp_path, saved):
+    plots.run_plots(course_scenario(), course_change_columns(), tmp_path)  # a plain dict: units unknown
     heading = lines_of(saved["cc_course_keeping.png"].axes[0])["heading"]
     assert max(heading.get_ydata()) == pytest.approx(50.0, abs=0.5)
+    table = Columns(course_change_columns(), {"ship.heading": "m"})
+    with pytest.raises(UnitError, match=r"plot: .*'ship.heading'"):
+        plots.run_plots(course_scenario(), table, tmp_path)
 
 
-def test_column_units_are_the_logging_tables_unit_or_the_variables_declared_one(fmus_dir):
-    data = ship_alone_dict()
-    data["logging"] = {"variables": {"heading": {"variable": "ship.heading", "unit": "deg"},
-                                     "ship.yaw_rate": "ship.yaw_rate"}}
-    units = plots.column_units(system.build(build_scenario(data), fmus_dir))
-    assert units == {"heading": "deg", "ship.yaw_rate": "rad/s"}
+def _figure_data(figures: dict) -> dict:
+    """{(file, axes index, line label): (x, y)} of every labelled line of the figures."""
+    return {(name, i, label): (np.asarray(line.get_xdata(), dtype=float), np.asarray(line.get_ydata(), dtype=float))
+            for name, fig in figures.items() for i, ax in enumerate(fig.axes)
+            for label, line in lines_of(ax).items()}
+
+
+def test_the_swap_study_logging_heading_in_deg_draws_the_same_figures_as_logging_it_in_rad(
+        tmp_path, saved, fmus_dir):
+    base = load(SCENARIOS / "swap.toml").model_dump(mode="python", by_alias=True, exclude={"source"})
+    base["stop_time"] = 40.0
+    drawn = {}
+    for unit in ("rad", "deg"):
+        data = copy.deepcopy(base)
+        for table in [data] + data["variants"]:
+            if table.get("logging"):
+                table["logging"]["variables"]["heading"]["unit"] = unit
+        scenario = from_dict(data, f"swap.toml, heading in {unit}", SCENARIOS / "swap.toml")
+        study.run_study(scenario, fmus=fmus_dir, out=tmp_path / unit)
+        assert read_csv(tmp_path / unit / "swap_c_ship" / "swap_c_ship.csv").units["heading"] == unit
+        drawn[unit] = _figure_data(saved)
+        saved.clear()
+    rad, deg = drawn["rad"], drawn["deg"]
+    same = {key for key in rad if key[0] != "swap_deviation.png"}
+    assert same and same <= deg.keys()
+    assert {"swap_heading.png", "swap_rudder.png", "swap_c_ship_course_keeping.png"} <= {k[0] for k in same}
+    for key in same:
+        np.testing.assert_allclose(deg[key][1], rad[key][1], rtol=1e-12, atol=1e-12, err_msg=str(key))
+    # the deviation plot is in the unit logged (the tube's abs_tol is in it too): deg = rad * 180 / pi
+    def deviations(figures):
+        return {k[2].split(" (")[0]: v[1] for k, v in figures.items()
+                if k[:2] == ("swap_deviation.png", 0) and not k[2].startswith("tolerance")}
+    dev_rad, dev_deg = deviations(rad), deviations(deg)
+    assert dev_rad.keys() == dev_deg.keys() >= {"C ship", "C ship + C PID"}
+    for label in ("C ship", "C ship + C PID"):
+        big = dev_rad[label] > 1e-10
+        np.testing.assert_allclose(dev_deg[label][big], np.degrees(dev_rad[label][big]), rtol=1e-6)
 
 
 # --- one run -------------------------------------------------------------------------------
@@ -216,8 +255,8 @@ def test_a_tube_comparison_deviation_of_3e_7_rad_is_visible_on_the_deviation_plo
     ref = {"time": t, "heading": np.sin(t / 100), "rudder": np.cos(t / 50), "rudder_order": np.cos(t / 50)}
     other = dict(ref, heading=ref["heading"] + 3e-7 * np.sin(t / 30), rudder=ref["rudder"] + 0.002)
     cases = [(None, "our FMUs", ref), (None, "C ship", other), (None, "C ship + C PID", dict(ref))]
-    units = [{"heading": "rad", "rudder": "rad"}] * 3
-    path = plots.deviation_plot(scenario, cases, tmp_path, units)
+    cases = [(c, label, Columns(columns, {"heading": "rad", "rudder": "rad"})) for c, label, columns in cases]
+    path = plots.deviation_plot(scenario, cases, tmp_path)
     assert path.name == "swap_deviation.png"
     heading_ax, rudder_ax = saved["swap_deviation.png"].axes
     assert heading_ax.get_yscale() == "log" and heading_ax.get_ylabel() == "|heading - reference| [rad]"
@@ -251,7 +290,7 @@ def test_a_study_titles_each_cases_figure_with_its_label(tmp_path, saved):
         case = scenario.model_copy(update={"name": f"tc_{label}"})
         (tmp_path / case.name).mkdir()
         cases.append((case, label, turning_columns(direction)))
-    study._study_figures(scenario, cases, [None, None], [{}, {}], tmp_path)
+    study._study_figures(scenario, cases, [{}, {}], tmp_path)
     assert saved["tc_port_turning_circle.png"]._suptitle.get_text() == "tc: port: turning circle"
     assert "starboard and port" not in saved["tc_port_track.png"].axes[0].get_title()
     assert set(lines_of(saved["tc_heading.png"].axes[0])) == {"starboard", "port"}
