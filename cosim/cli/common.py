@@ -118,3 +118,124 @@ def run_export(args, write, default_out: str, hint=None) -> int:
     for item in skipped:
         print(f"  not exported: {item}")
     return EXIT_OK
+
+
+# --- a results folder holds one run's files ----------------------------------------------
+# A run into a folder that an earlier run wrote leaves only its own files. The earlier run's
+# manifest (MANIFEST: each file it wrote and its sha256) says which files nfad wrote; before
+# the run those still unchanged are moved aside (into ASIDE), after it they are deleted, or
+# put back if the run wrote nothing (refused before it started: an FMU refusing a start value
+# at initialization, which nothing could check before). A file no manifest lists (the user's
+# notes, a file from before manifests) and a listed file changed since are never touched.
+# The folder keeps stable paths (results/<scenario>/<scenario>.csv), which a fresh folder per
+# run would not give scripts and the docs.
+MANIFEST = "nfad-manifest.json"
+ASIDE = ".nfad-previous-run"
+
+
+def folder_state(folder: Path) -> dict:
+    """{path relative to ``folder``: (mtime_ns, size, inode)} of every regular file under it
+    (symbolic links not followed; the manifest and set-aside files left out)."""
+    state = {}
+    folder = Path(folder)
+    if not folder.is_dir():
+        return state
+    for root, dirs, files in os.walk(folder):
+        dirs[:] = [d for d in dirs if not (Path(root) == folder and d.startswith(ASIDE))]
+        for name in files:
+            path = Path(root) / name
+            st = path.lstat()
+            if path.is_symlink() or not path.is_file():
+                continue
+            rel = path.relative_to(folder).as_posix()
+            if rel != MANIFEST:
+                state[rel] = (st.st_mtime_ns, st.st_size, st.st_ino)
+    return state
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _previous_files(folder: Path) -> dict:
+    """{relative path: sha256} that the folder's manifest lists (paths inside the folder only)."""
+    import json
+    try:
+        files = json.loads((folder / MANIFEST).read_text()).get("files", {})
+    except (OSError, ValueError, AttributeError):
+        return {}
+    if not isinstance(files, dict):
+        return {}
+    return {rel: digest for rel, digest in files.items()
+            if isinstance(rel, str) and isinstance(digest, str) and rel and not Path(rel).is_absolute()
+            and ".." not in Path(rel).parts and rel != MANIFEST and not rel.startswith(ASIDE)}
+
+
+class ResultsFolder:
+    """``start()`` before a run into ``folder``, ``finish()`` after it (whatever its end):
+    the folder then holds this run's files and the user's (see the comment above)."""
+
+    def __init__(self, folder: Path, command: str):
+        self.folder, self.command = Path(folder), command
+        self.before: dict = {}
+        self.moved: list = []   # files of the earlier run set aside
+        self.kept: list = []    # files of the earlier run changed since: left alone
+        self.aside: Optional[Path] = None
+
+    def start(self) -> None:
+        self.before = folder_state(self.folder)
+        for rel, digest in sorted(_previous_files(self.folder).items()):
+            path = self.folder / rel
+            if path.is_symlink() or not path.is_file():
+                continue
+            if _sha256(path) != digest:
+                self.kept.append(rel)
+                continue
+            if self.aside is None:
+                self.aside = self.folder / f"{ASIDE}-{os.getpid()}"
+                self.aside.mkdir()
+            (self.aside / rel).parent.mkdir(parents=True, exist_ok=True)
+            path.rename(self.aside / rel)
+            self.moved.append(rel)
+
+    def finish(self) -> tuple[list, list]:
+        """(removed, kept): the earlier run's files this run did not write again (deleted),
+        and those changed since (left in place). Nothing removed if the run wrote nothing."""
+        import json
+        import shutil
+        written = sorted(rel for rel, state in folder_state(self.folder).items() if self.before.get(rel) != state)
+        if not written:  # refused before it started: the earlier run's files go back
+            for rel in self.moved:
+                (self.folder / rel).parent.mkdir(parents=True, exist_ok=True)
+                (self.aside / rel).rename(self.folder / rel)
+            if self.aside is not None:
+                shutil.rmtree(self.aside)
+            return [], []
+        if self.aside is not None:
+            shutil.rmtree(self.aside)  # holds only the files start() moved there
+        removed = [rel for rel in self.moved if rel not in written]
+        for rel in removed:  # a case folder an earlier study wrote, now empty, goes too
+            parent = (self.folder / rel).parent
+            while parent != self.folder and parent.is_dir() and not any(parent.iterdir()):
+                parent.rmdir()
+                parent = parent.parent
+        manifest = {"written_by": self.command, "files": {rel: _sha256(self.folder / rel) for rel in written}}
+        (self.folder / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+        return removed, self.kept
+
+
+def results_folder_notes(removed: list, kept: list) -> list:
+    """What ``ResultsFolder.finish`` did, in a line or two (nothing if it did nothing)."""
+    def names(items):
+        return ", ".join(items[:5]) + (f" and {len(items) - 5} more" if len(items) > 5 else "")
+    lines = []
+    if removed:
+        lines.append(f"removed {len(removed)} file(s) an earlier run wrote and this one did not: {names(removed)}")
+    if kept:
+        lines.append(f"kept {len(kept)} file(s) an earlier run wrote that were changed since: {names(kept)}")
+    return lines

@@ -10,8 +10,10 @@ from .common import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     SCENARIOS_HELP,
+    ResultsFolder,
     fmus_folder,
     progress_bar,
+    results_folder_notes,
     scenario_folders,
     scenario_path,
 )
@@ -187,8 +189,6 @@ def _with_steering_step(scenario, step: float):
 
 
 def cmd_run(args) -> int:
-    from ..analysis import evaluate
-    from ..core import simulation
     with contextlib.ExitStack() as cleanup:
         args.kind = "toml"
         scenario = _load(args, cleanup)
@@ -196,28 +196,45 @@ def cmd_run(args) -> int:
         out = args.out
         if out is None:  # each kind of run its own folder: an exported course_change is not the TOML run
             out = Path("results") / (scenario.name if args.kind == "toml" else f"{scenario.name}.{args.kind}")
-        fmus = fmus_folder(args.fmus, scenario.folder())
-        sim = _live_simulation(scenario, args, fmus, out) if args.live else simulation.Simulation(
-            scenario, fmus=fmus, out=out, logging_on=args.fmu_logging, pacing=args.real_time)
-        if sim.scenario.variants:
-            return _run_study(sim, args)
-        update, done = progress_bar(sim.scenario.ticks, args.quiet)
+        folder, notes = ResultsFolder(out, "nfad run"), []
+        folder.start()
         try:
-            if args.live:
-                _serve_live(sim, args, update)
-            else:
-                sim.run(progress=update)
-        except KeyboardInterrupt:
-            done()
-            print(f"interrupted at t = {sim.time:g} s; partial results: {sim.result_csv}", file=sys.stderr)
-            return EXIT_INTERRUPTED
-        finally:
-            done()
-        report = evaluate.after_run(sim, plots=not args.no_plots)
-        print(f"results in {sim.out}/ ({sim.metadata['rows']} rows, {sim.metadata['wall_time_s']:.1f} s)")
-        for line in report:
-            print(line)
-        return EXIT_OK
+            code = _run(scenario, args, out, notes)
+        finally:  # the folder keeps only this run's files, whatever the run's end (common.ResultsFolder)
+            for line in results_folder_notes(*folder.finish()):
+                print(line, file=sys.stdout if notes else sys.stderr)
+        return code
+
+
+def _run(scenario, args, out: Path, notes: list) -> int:
+    """The run of ``cmd_run`` into ``out``; ``notes`` gets an entry once the report is printed."""
+    from ..analysis import evaluate
+    from ..core import simulation
+    fmus = fmus_folder(args.fmus, scenario.folder())
+    sim = _live_simulation(scenario, args, fmus, out) if args.live else simulation.Simulation(
+        scenario, fmus=fmus, out=out, logging_on=args.fmu_logging, pacing=args.real_time)
+    if sim.scenario.variants:
+        code = _run_study(sim, args)
+        notes.append("reported")
+        return code
+    update, done = progress_bar(sim.scenario.ticks, args.quiet)
+    try:
+        if args.live:
+            _serve_live(sim, args, update)
+        else:
+            sim.run(progress=update)
+    except KeyboardInterrupt:
+        done()
+        print(f"interrupted at t = {sim.time:g} s; partial results: {sim.result_csv}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        done()
+    report = evaluate.after_run(sim, plots=not args.no_plots)
+    print(f"results in {sim.out}/ ({sim.metadata['rows']} rows, {sim.metadata['wall_time_s']:.1f} s)")
+    for line in report:
+        print(line)
+    notes.append("reported")
+    return EXIT_OK
 
 
 def _run_study(sim, args) -> int:
