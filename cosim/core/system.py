@@ -124,6 +124,9 @@ def _typed_value(component: str, var: Variable, raw, interface: FmuInterface, wh
     if expected is bool and isinstance(raw, bool):
         return raw
     if expected is str and isinstance(raw, str):
+        if "\x00" in raw:  # an fmi2String is a NUL-terminated char*: the FMU would get only what precedes it
+            raise ScenarioError(f"{where}: {component}.{var.name} = {raw!r} holds a NUL character (\\u0000); an FMI "
+                                f"String ends at the first one, so the FMU would get {raw.split(chr(0))[0]!r}")
         return raw
     raise ScenarioError(f"{where}: {component}.{var.name} is {var.type}, got {raw!r} "
                         f"({type(raw).__name__})")
