@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import Optional
 
 from .analysis import metrics
 from .analysis.evaluate import evaluate_run, headline
@@ -21,7 +22,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
     _check_figures(scenario)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, runs, lines, cases = [], [], [], []
+    rows, runs, lines, cases, results_of = [], [], [], [], []
     for variant in scenario.variants:
         case = scenario.with_variant(variant)
         sim = Simulation(case, fmus=fmus, out=out / case.name)
@@ -33,6 +34,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
         rows.append(row)
         runs.append((variant, columns))
         cases.append((case, variant.label, columns))
+        results_of.append(results)
     if scenario.compare is not None:
         lines += _compare_variants(scenario, runs, rows)
     keys = list(dict.fromkeys(k for r in rows for k in r))
@@ -46,7 +48,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
     lines.append(f"table: {table_csv}")
     lines.append(table_md.read_text())
     if plots:
-        lines += [f"plot: {p}" for p in _study_figures(scenario, cases, rows, out)]
+        lines += [f"plot: {p}" for p in _study_figures(scenario, cases, rows, out, results_of)]
     return lines
 
 
@@ -71,14 +73,14 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
     return lines
 
 
-def _study_figures(scenario: Scenario, cases: list, rows: list, out: Path) -> list[Path]:
+def _study_figures(scenario: Scenario, cases: list, rows: list, out: Path, results: Optional[list] = None) -> list[Path]:
     """The study's figures (overlays, deviation from the reference, metrics against a
     parameter) and each case's own, titled with the case's label, not the study's."""
     written = list(overlay_plots(scenario, cases, out))
     written += [p for p in (deviation_plot(scenario, cases, out),
                             against_plot(scenario, scenario.variants, rows, out)) if p is not None]
-    for case, label, columns in cases:
-        written += run_plots(case, columns, out / case.name, title=f"{scenario.name}: {label}")
+    for (case, label, columns), r in zip(cases, results or [None] * len(cases)):
+        written += run_plots(case, columns, out / case.name, title=f"{scenario.name}: {label}", results=r)
     return written
 
 

@@ -108,5 +108,5 @@ def after_run(sim, plots: bool = True) -> list[str]:
     lines = [f"metrics: {path}"]
     lines += [f"  {kind}.{key} = {value:.6g}" for kind, key, value in headline(results)]
     if plots:
-        lines += [f"plot: {p}" for p in run_plots(scenario, columns, sim.out)]
+        lines += [f"plot: {p}" for p in run_plots(scenario, columns, sim.out, results=results)]
     return lines

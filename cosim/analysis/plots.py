@@ -158,12 +158,17 @@ def _zoom(ax, plots, setpoint: float, traces: list) -> None:
 
 # --- one run -----------------------------------------------------------------------------
 
-def run_plots(scenario: Scenario, columns: dict, out: Path, title: Optional[str] = None) -> list[Path]:
+def run_plots(scenario: Scenario, columns: dict, out: Path, title: Optional[str] = None,
+              results: Optional[dict] = None) -> list[Path]:
     """A figure per metric kind (``<name>_<kind>.png``) and the track (``<name>_track.png``)
     of a run's ``columns`` (a :class:`Columns`: each converted from its unit); ``title``
-    heads them (default: the scenario's description); the files written."""
+    heads them (default: the scenario's description); ``results`` (what
+    ``cosim.analysis.evaluate.evaluate`` gives) marks the metrics on the figures (settling
+    and overshoot, zig-zag overshoots, times to 90/180/360 deg, the residual yaw rate) and
+    states J and the steering operations; the files written."""
     plt = _pyplot()
     columns = _table(columns)
+    results = results or {}
     out = Path(out)
     title = title or scenario.description or scenario.name
     written = []
@@ -176,7 +181,7 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, title: Optional[str]
             (["rudder"] if actual or order else [])
         fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(9, 2.6 + 2.2 * len(panels)), squeeze=False)
         axes = dict(zip(panels, axes[:, 0]))
-        heading = _drawn(columns, spec["heading"], "deg")
+        heading = np.unwrap(_drawn(columns, spec["heading"], "deg"), period=360.0)  # a ship that wraps at 360
         ax = axes["heading"]
         ax.plot(t, heading, c="tab:blue", lw=1.2, label=plain(spec["heading"]))
         if "setpoint_deg" in spec:
@@ -206,6 +211,7 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, title: Optional[str]
                 ar.step(t, _drawn(columns, order, "deg"), where="post", c="tab:orange", ls="--", lw=1.0,
                         label="rudder order")
             ar.set_ylabel("rudder [deg]")
+        _mark_metrics(axes, kind, spec, results.get(kind) or {}, t, heading)
         for name, ax in axes.items():
             ax.grid(True, alpha=0.3)
             if name == "heading" and ax.child_axes:  # the zoom is bottom right: keep the legend clear of it
@@ -213,12 +219,68 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, title: Optional[str]
             else:
                 ax.legend(loc="best", fontsize=8)
         axes[panels[-1]].set_xlabel("time [s]")
-        fig.suptitle(f"{title}: {kind.replace('_', ' ')}", fontsize=10)
+        fig.suptitle(f"{title}: {KIND_WORDS.get(kind, kind.replace('_', ' '))}", fontsize=10)
         fig.tight_layout()
         written.append(_save(fig, out / f"{scenario.name}_{kind}.png", plt))
         if {"north", "east"} <= spec.keys():
             written.append(track_plot(scenario, columns, kind, spec, out, title))
     return written
+
+
+KIND_WORDS = {"course_keeping": "course keeping", "turning_circle": "turning circle", "zigzag": "zig-zag test",
+              "pullout": "pull-out test"}
+
+
+def _finite(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _mark_metrics(axes: dict, kind: str, spec: dict, r: dict, t, heading) -> None:
+    """The metrics of ``r`` (one kind's results) drawn where they were measured."""
+    ax = axes["heading"]
+    box = dict(boxstyle="round,pad=0.3", fc="white", ec="0.7", alpha=0.9)
+    if kind == "course_keeping":
+        t_c = float(r.get("change_time_s", 0.0) or 0.0)
+        setpoint = float(spec.get("setpoint_deg", 0.0))
+        if _finite(r.get("settling_time_s")):
+            ts = t_c + r["settling_time_s"]
+            ax.axvline(ts, c="tab:green", ls=":", lw=1.2, label=f"settled into ±2 deg (t = {ts:.0f} s)")
+        if _finite(r.get("overshoot_deg")) and r["overshoot_deg"] > 0 and _finite(r.get("peak_time_s")):
+            sign = 1.0 if float(r.get("change_deg", 1.0) or 1.0) >= 0 else -1.0
+            tp = t_c + r["peak_time_s"]
+            ax.plot(tp, setpoint + sign * r["overshoot_deg"], "v", c="tab:red", ms=7,
+                    label=f"overshoot {r['overshoot_deg']:.2f} deg (t = {tp:.0f} s)")
+        where = axes.get("rudder", ax)
+        parts = []
+        if _finite(r.get("J_deg2")):
+            parts.append(f"J = Σδ² = {r['J_deg2']:.0f} deg²")
+        if _finite(r.get("steering_operations")):
+            parts.append(f"{r['steering_operations']:.0f} steering operations")
+        if parts:
+            where.text(0.99, 0.04, ", ".join(parts), transform=where.transAxes, ha="right", va="bottom",
+                       fontsize=8, bbox=box, gid="metrics")
+    elif kind == "zigzag":
+        a = float(spec["angle_deg"])
+        side = float(r.get("side", 1.0) or 1.0) if _finite(r.get("side")) else 1.0
+        psi0 = float(np.interp(r["first_execute_s"], t, heading)) if _finite(r.get("first_execute_s")) else 0.0
+        for key, time_key, sign, label in (("first_overshoot_deg", "first_overshoot_time_s", side, "1st"),
+                                          ("second_overshoot_deg", "second_overshoot_time_s", -side, "2nd")):
+            if _finite(r.get(key)) and _finite(r.get(time_key)):
+                y = psi0 + sign * (a + r[key])
+                ax.plot(r[time_key], y, "v" if sign > 0 else "^", c="tab:red", ms=7,
+                        label=f"{label} overshoot {r[key]:.1f} deg (t = {r[time_key]:.0f} s)")
+    elif kind == "turning_circle":
+        t0 = float(spec.get("execute_time", 0.0))
+        psi0 = float(np.interp(t0, t, heading))
+        turn = 1.0 if heading[-1] >= psi0 else -1.0
+        for angle in (90, 180, 360):
+            if _finite(r.get(f"time_to_{angle}deg_s")):
+                ta = t0 + r[f"time_to_{angle}deg_s"]
+                ax.plot(ta, psi0 + turn * angle, "o", ms=5, c="tab:red",
+                        label=f"heading changed {angle} deg (t = {ta:.0f} s)")
+    elif kind == "pullout" and "yaw_rate" in axes and _finite(r.get("residual_yaw_rate_deg_s")):
+        axes["yaw_rate"].axhline(r["residual_yaw_rate_deg_s"], c="tab:red", ls=":", lw=1.0,
+                                 label=f"residual yaw rate {r['residual_yaw_rate_deg_s']:.2g} deg/s (fit)")
 
 
 def track_plot(scenario: Scenario, columns: dict, kind: str, spec: dict, out: Path, title: str) -> Path:

@@ -351,3 +351,62 @@ def test_without_metrics_the_plots_columns_are_not_needed(fmus_dir):
     data = ship_alone_dict()
     data["plots"] = {"rudder_angle": "rudder"}
     assert system.build(build_scenario(data), fmus_dir).scenario.plots.rudder_angle == "rudder"
+
+
+# --- the metrics drawn where they were measured -----------------------------------------------
+
+def test_a_course_keeping_figure_marks_the_settling_time_and_overshoot_and_states_j(tmp_path, saved):
+    from cosim.analysis.evaluate import evaluate
+    scenario, columns = course_scenario(), course_change_columns()
+    columns["ship.heading"] = columns["ship.heading"] * 1.04  # 2 deg past 50 deg: an overshoot
+    results = evaluate(scenario, columns)
+    plots.run_plots(scenario, columns, tmp_path, results=results)
+    heading_ax, rudder_ax = saved["cc_course_keeping.png"].axes
+    r = results["course_keeping"]
+    drawn = lines_of(heading_ax)
+    settled, = [v for k, v in drawn.items() if k.startswith("settled into ±2 deg")]
+    assert settled.get_xdata()[0] == pytest.approx(r["settling_time_s"])
+    peak, = [v for k, v in drawn.items() if k.startswith(f"overshoot {r['overshoot_deg']:.2f} deg")]
+    assert peak.get_ydata()[0] == pytest.approx(50.0 + r["overshoot_deg"])
+    text, = [t.get_text() for t in rudder_ax.texts if t.get_gid() == "metrics"]
+    assert text == f"J = Σδ² = {r['J_deg2']:.0f} deg², {r['steering_operations']:.0f} steering operations"
+
+
+def test_a_zig_zag_figure_marks_both_overshoots_at_their_peaks(tmp_path, saved):
+    from cosim.analysis.evaluate import evaluate
+    t = np.arange(0.0, 400.0, 0.5)
+    heading = np.radians(27.0) * np.sin(2 * np.pi * (t - 10.0).clip(0) / 180.0)
+    rudder = np.where(t < 10.0, 0.0, np.radians(20.0) * np.sign(np.cos(2 * np.pi * (t - 10.0) / 180.0 - 0.9)))
+    data = ship_alone_dict(name="zz")
+    data["metrics"] = {"zigzag": {"heading": "ship.heading", "rudder": "ship.rudder_angle", "angle_deg": 20.0}}
+    scenario = from_dict(data)
+    columns = {"time": t, "ship.heading": heading, "ship.rudder_angle": rudder}
+    results = evaluate(scenario, columns)
+    plots.run_plots(scenario, columns, tmp_path, results=results)
+    drawn = lines_of(saved["zz_zigzag.png"].axes[0])
+    r = results["zigzag"]
+    first, = [v for k, v in drawn.items() if k.startswith("1st overshoot")]
+    second, = [v for k, v in drawn.items() if k.startswith("2nd overshoot")]
+    assert first.get_ydata()[0] == pytest.approx(20.0 + r["first_overshoot_deg"]) == pytest.approx(27.0, abs=0.05)
+    assert second.get_ydata()[0] == pytest.approx(-20.0 - r["second_overshoot_deg"]) == pytest.approx(-27.0, abs=0.05)
+    assert saved["zz_zigzag.png"]._suptitle.get_text().endswith(": zig-zag test")
+
+
+def test_a_turning_circle_figure_marks_the_times_to_90_180_and_360_deg(tmp_path, saved):
+    from cosim.analysis.evaluate import evaluate
+    scenario, columns = turning_scenario(), turning_columns()
+    results = evaluate(scenario, columns)
+    plots.run_plots(scenario, columns, tmp_path, results=results)
+    drawn = lines_of(saved["tc_turning_circle.png"].axes[0])
+    for angle in (90, 180, 360):
+        mark, = [v for k, v in drawn.items() if k.startswith(f"heading changed {angle} deg")]
+        assert mark.get_xdata()[0] == pytest.approx(10.0 + angle, abs=0.01)  # 1 deg/s from t = 10 s
+        assert mark.get_ydata()[0] == pytest.approx(angle)
+
+
+def test_a_heading_that_wraps_at_360_deg_is_drawn_continuous(tmp_path, saved):
+    columns = turning_columns()
+    columns["ship.heading"] = np.mod(columns["ship.heading"], 2 * np.pi)
+    plots.run_plots(turning_scenario(), columns, tmp_path)
+    heading = lines_of(saved["tc_turning_circle.png"].axes[0])["heading"].get_ydata()
+    assert np.max(np.abs(np.diff(heading))) < 1.0 and heading[-1] == pytest.approx(489.5, abs=0.01)
