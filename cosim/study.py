@@ -56,7 +56,7 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
     """Tube comparison of each variant's signals with the reference variant's."""
     spec = scenario.compare
     reference = dict((v.label, c) for v, c in runs)[spec.reference]
-    lines = [f"tube comparison with '{spec.reference}' (abs_tol {spec.abs_tol:g}, rel_tol "
+    lines = [f"tube comparison with '{spec.reference}' (abs_tol {spec.abs_tol:g} in each signal's unit, rel_tol "
              f"{spec.rel_tol:g}, time_tol {spec.time_tol:g}):"]
     for (variant, columns), row in zip(runs, rows):
         if variant.label == spec.reference:
@@ -69,7 +69,7 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
             row[f"{signal}_max_deviation"] = result["max_deviation"]
             row[f"{signal}_in_tube"] = bool(result["passed"])
             lines.append(f"  {variant.label}: {signal}: {'inside' if result['passed'] else 'OUTSIDE'} the "
-                         f"tube, max deviation {result['max_deviation']:.3g}")
+                         f"tube, max deviation {result['max_deviation']:.3g}" + (f" {unit}" if unit else ""))
     return lines
 
 

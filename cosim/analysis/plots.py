@@ -368,12 +368,12 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path) -> list[Path]:
     def style(i):
         return dict(c=colours[i % len(colours)], ls=STYLES[i % len(STYLES)], lw=1.3)
 
-    fig, ax = plt.subplots(figsize=(10, 5.5))
+    fig, ax = plt.subplots(figsize=(11.5, 5.5), layout="constrained")
     traces = []
     setpoint = None
     for i, (case, label, columns, (kind, spec)) in enumerate(cases):
         t = np.asarray(columns["time"], dtype=float)
-        y = _drawn(columns, spec["heading"], "deg")
+        y = np.unwrap(_drawn(columns, spec["heading"], "deg"), period=360.0)
         ax.plot(t, y, label=label, **style(i))
         traces.append((t, y, style(i)))
         if "setpoint_deg" in spec:
@@ -384,17 +384,17 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path) -> list[Path]:
     ax.set_xlabel("time [s]")
     ax.set_ylabel("heading [deg]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
+    # outside the axes: inside, a legend of several cases hides the turn (the curves' steep part)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     heading_title = plots.heading_figure or f"{scenario.name}: heading of every case"
     ax.set_title(heading_title, fontsize=10)
-    fig.tight_layout()
     written.append(_save(fig, out / _figure_file(scenario, plots.heading_figure, "heading"), plt))
 
     rudders = [(c, label, columns, _rudder_columns(c, kind, spec))
                for c, label, columns, (kind, spec) in cases]
     rudders = [r for r in rudders if any(r[3])]
     if rudders:
-        fig, axes = plt.subplots(len(rudders), 1, sharex=True, sharey=True,
+        fig, axes = plt.subplots(len(rudders), 1, sharex=True, sharey=True, layout="constrained",
                                  figsize=(10, 1.2 + 2.2 * len(rudders)), squeeze=False)
         for i, ((case, label, columns, (actual, order)), ax) in enumerate(zip(rudders, axes[:, 0])):
             t = np.asarray(columns["time"], dtype=float)
@@ -409,7 +409,6 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path) -> list[Path]:
             ax.legend(loc="best", fontsize=8)
         axes[-1, 0].set_xlabel("time [s]")
         fig.suptitle(plots.rudder_figure or f"{scenario.name}: rudder of every case", fontsize=10)
-        fig.tight_layout()
         written.append(_save(fig, out / _figure_file(scenario, plots.rudder_figure, "rudder"), plt))
     return written
 

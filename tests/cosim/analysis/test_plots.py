@@ -125,7 +125,9 @@ def test_the_swap_study_logging_heading_in_deg_draws_the_same_figures_as_logging
             if table.get("logging"):
                 table["logging"]["variables"]["heading"]["unit"] = unit
         scenario = from_dict(data, f"swap.toml, heading in {unit}", SCENARIOS / "swap.toml")
-        study.run_study(scenario, fmus=fmus_dir, out=tmp_path / unit)
+        lines = study.run_study(scenario, fmus=fmus_dir, out=tmp_path / unit)
+        heading_line, = [line for line in lines if line.startswith("  C ship: heading: inside the tube")]
+        assert heading_line.endswith(f" {unit}")  # the deviation in the unit logged
         assert read_csv(tmp_path / unit / "swap_c_ship" / "swap_c_ship.csv").units["heading"] == unit
         drawn[unit] = _figure_data(saved)
         saved.clear()
