@@ -60,6 +60,13 @@ def metric_label(key: str) -> str:
     """A result key in words with its unit: 'J_deg2' -> 'rudder energy J = ... [deg²]'."""
     if key in METRIC_LABELS:
         return METRIC_LABELS[key]
+    turned = re.fullmatch(r"time_to_(\d+)deg_s", key)
+    if turned:
+        return f"time to {turned.group(1)} deg heading change [s]"
+    if key.endswith("_max_deviation"):
+        return f"{plain(key[:-len('_max_deviation')])}: largest deviation from the reference"
+    if key.endswith("_in_tube"):
+        return f"{plain(key[:-len('_in_tube')])}: inside the tube"
     for suffix, unit in _SUFFIXES:
         if key.endswith(suffix) and len(key) > len(suffix):
             return f"{key[:-len(suffix)].replace('_', ' ')} [{unit}]"

@@ -310,7 +310,8 @@ def test_a_plots_column_that_is_not_logged_is_refused_before_the_run(fmus_dir):
 
 def test_metric_and_axis_names_read_as_words():
     assert plots.metric_label("J_deg2") == "rudder energy J = Σδ² [deg²]"
-    assert plots.metric_label("time_to_270deg_s") == "time to 270deg [s]"
+    assert plots.metric_label("time_to_270deg_s") == "time to 270 deg heading change [s]"
+    assert plots.metric_label("heading_max_deviation") == "heading: largest deviation from the reference"
     assert plots.plain("disturbances.sea_state") == "sea state"
 
 
@@ -412,3 +413,16 @@ def test_a_heading_that_wraps_at_360_deg_is_drawn_continuous(tmp_path, saved):
     plots.run_plots(turning_scenario(), columns, tmp_path)
     heading = lines_of(saved["tc_turning_circle.png"].axes[0])["heading"].get_ydata()
     assert np.max(np.abs(np.diff(heading))) < 1.0 and heading[-1] == pytest.approx(489.5, abs=0.01)
+
+
+def test_a_studys_markdown_table_names_metrics_in_words_says_never_for_no_settling_and_puts_wall_time_last():
+    from cosim.analysis.tables import markdown_table
+    rows = [{"case": "6 s", "wall_time_s": 3.0, "J_deg2": 5610.4, "settling_time_s": math.nan, "heading_in_tube": True},
+            {"case": "8 s", "wall_time_s": 2.0, "J_deg2": 4467.0, "settling_time_s": 201.8, "heading_in_tube": False}]
+    text = markdown_table(rows, list(rows[0]), {"6 s": {"J_deg2": 6127.88}})
+    lines = text.splitlines()
+    assert lines[0] == "| metric | 6 s | 8 s | reference |"
+    assert lines[2] == "| rudder energy J = Σδ² [deg²] | 5610 | 4467 | 6 s: 6128 |"
+    assert lines[3] == "| settling time (±2 deg) [s] | never | 201.8 | - |"
+    assert lines[4] == "| heading: inside the tube | yes | no | - |"
+    assert lines[-1] == "| wall time [s] | 3 | 2 | - |"
