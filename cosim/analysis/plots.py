@@ -446,7 +446,8 @@ def deviation_plot(scenario: Scenario, runs: list, out: Path) -> Optional[Path]:
                         label=f"{label} (largest {worst:.2g} {unit})" if worst > 0 else f"{label} (identical)")
         ax.axhline(spec.abs_tol, c="tab:red", ls="--", lw=1.0, label=f"tolerance {spec.abs_tol:g} {unit}")
         ax.set_ylabel(f"|{plain(signal)} - reference|" + (f" [{unit}]" if unit else ""))
-        ax.set_ylim(bottom=floor)
+        top = max([spec.abs_tol] + [float(np.max(line.get_ydata())) for line in ax.get_lines()])
+        ax.set_ylim(floor, top * 3.0)  # the tolerance line inside the axes, not on its edge
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(loc="lower right", fontsize=8)
     axes[-1, 0].set_xlabel("time [s]")

@@ -265,6 +265,7 @@ def test_a_tube_comparison_deviation_of_3e_7_rad_is_visible_on_the_deviation_plo
     drawn = lines_of(heading_ax)
     assert max(drawn["C ship (largest 3e-07 rad)"].get_ydata()) == pytest.approx(3e-7, rel=1e-3)
     assert heading_ax.get_ylim()[0] < 3e-8  # the axis reaches well below the deviation
+    assert heading_ax.get_ylim()[1] > 0.002  # and above the tolerance line (0.001), which is not on its edge
     assert "C ship + C PID (identical)" in drawn
     assert drawn["tolerance 0.001 rad"].get_ydata()[0] == 0.001
     assert max(lines_of(rudder_ax)["C ship (largest 0.002 rad)"].get_ydata()) == pytest.approx(0.002)
