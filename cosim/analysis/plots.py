@@ -264,7 +264,8 @@ def _mark_metrics(axes: dict, kind: str, spec: dict, r: dict, t, heading) -> Non
         if _finite(r.get("steering_operations")):
             parts.append(f"{r['steering_operations']:.0f} steering operations")
         if parts:
-            where.text(0.99, 0.04, ", ".join(parts), transform=where.transAxes, ha="right", va="bottom",
+            # top centre: the rudder is large only in the turn (left), the legend is at the right
+            where.text(0.5, 0.96, ", ".join(parts), transform=where.transAxes, ha="center", va="top",
                        fontsize=8, bbox=box, gid="metrics")
     elif kind == "zigzag":
         a = float(spec["angle_deg"])
