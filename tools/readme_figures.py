@@ -11,7 +11,10 @@ Blocks:
 
 * ``run_times``: each scenario of the README's table run by ``nfad run NAME --no-plots -q`` in
   a subprocess (what a user waits for, start-up included): wall time, rows written, and the
-  date, machine and Python it was measured on.
+  date, machine, Python and load average it was measured at.
+* ``scenarios``: the README's table of the other scenarios, each row's figures read from the
+  metrics of the same runs (``SCENARIO_ROWS``: the words around them; the trial values are
+  the paper's Table 3.2, quoted).
 """
 from __future__ import annotations
 
@@ -86,8 +89,88 @@ def run_scenario(name: str, fmus: Path | None, out: Path, scenarios: Path | None
 
 
 def machine() -> str:
+    load = ", load average {:.1f}".format(os.getloadavg()[0]) if hasattr(os, "getloadavg") else ""
     return (f"{os.cpu_count()} cores, {platform.machine()}, Python {platform.python_version()}, "
-            f"{datetime.date.today().isoformat()}")
+            f"{datetime.date.today().isoformat()}{load}")
+
+
+def case_metrics(name: str, out: Path, scenarios: Path | None = None) -> dict:
+    """{variant label (None for a scenario without variants): its metrics.json} of a run into ``out``."""
+    from cosim.cli.common import scenario_folders, scenario_path
+    from cosim.core.scenario import load
+    scenario = load(scenario_path(name, scenario_folders(scenarios)))
+    if not scenario.variants:
+        return {None: json.loads((out / f"{scenario.name}.metrics.json").read_text())}
+    found = {}
+    for variant in scenario.variants:
+        case = scenario.with_variant(variant).name
+        found[variant.label] = json.loads((out / case / f"{case}.metrics.json").read_text())
+    return found
+
+
+def _largest_deviation(out: Path, name: str, signal: str) -> float:
+    import csv
+    with open(out / f"{name}.table.csv", newline="") as f:
+        return max(float(r[f"{signal}_max_deviation"]) for r in csv.DictReader(f) if r.get(f"{signal}_max_deviation"))
+
+
+def _course_change(m, out):
+    r = m[None]["course_keeping"]
+    return (f"one run of the paper's setup (NFAD, 8 s): J {r['J_deg2']:.0f} deg², {r['steering_operations']:.0f} "
+            f"steering operations, overshoot {r['overshoot_deg']:.1f} deg, inside +-2 deg after "
+            f"{r['settling_time_s']:.0f} s; heading and rudder plot")
+
+
+def _controller_comparison(m, out):
+    ck = {label: r["course_keeping"] for label, r in m.items()}
+    travel = ", ".join(f"{label} {r['rudder_travel_rad']:.2f}" for label, r in ck.items())
+    settle = ", ".join(f"{label} {r['settling_time_s']:.0f}" for label, r in ck.items())
+    return (f"pid, fuzzy_pid, nf, nd, nfad on the same disturbance realisation (one seed): rudder travel "
+            f"[rad] {travel}; settling into +-2 deg [s] {settle}; over 20 seeds (`nfad sweep "
+            f"controller_comparison_mc`): docs/paper-choices.md")
+
+
+def _turning_circle(m, out):
+    sb, port = m["starboard"]["turning_circle"], m["port"]["turning_circle"]
+    return (f"35 deg, starboard / port, ballast: tactical diameter {sb['tactical_diameter_L']:.2f} L / "
+            f"{port['tactical_diameter_L']:.2f} L, advance {sb['advance_L']:.2f} L, transfer {sb['transfer_L']:.2f} L "
+            f"(trial, Table 3.2: 3.35 L, 3.63 L, 2.11 L; the paper's simulation 3.10 L)")
+
+
+def _zigzag(m, out):
+    a, b = m["10/10"]["zigzag"], m["20/20"]["zigzag"]
+    return (f"10/10: overshoots {a['first_overshoot_deg']:.1f} / {a['second_overshoot_deg']:.1f} deg; "
+            f"20/20: {b['first_overshoot_deg']:.1f} / {b['second_overshoot_deg']:.1f} deg")
+
+
+def _pullout(m, out):
+    rates = [r["pullout"]["residual_yaw_rate_deg_s"] for r in m.values()]
+    stable = all(r["pullout"].get("residual_sign") == 0.0 for r in m.values())
+    return (f"residual yaw rate {' / '.join(f'{x:+.4f}' for x in rates)} deg/s ({' / '.join(m)}): "
+            + ("directionally stable" if stable else "a residual rate of turn: not directionally stable"))
+
+
+def _sea_states(m, out):
+    js = [r["course_keeping"]["J_deg2"] for r in m.values()]
+    return f"sea states 0-9 with the spectral wave model: J {js[0]:.0f} deg² (0) to {js[-1]:.0f} deg² (9)"
+
+
+def _swap(m, out):
+    return (f"ship and autopilot replaced by third-party C FMUs (degrees, other names): heading within "
+            f"{_largest_deviation(out, 'swap', 'heading'):.2g} rad of our FMUs")
+
+
+# scenario -> its row's text from {variant label: metrics} and the results folder
+SCENARIO_ROWS = {"course_change": _course_change, "controller_comparison": _controller_comparison,
+                 "turning_circle": _turning_circle, "zigzag": _zigzag, "pullout": _pullout,
+                 "sea_states": _sea_states, "swap": _swap}
+
+
+def scenarios_block(runs: dict) -> str:
+    """The README's scenario table from ``runs`` {name: (run, out folder, metrics)}."""
+    lines = ["| scenario | what it shows |", "|---|---|"]
+    lines += [f"| `{name}` | {row(runs[name][2], runs[name][1])} |" for name, row in SCENARIO_ROWS.items()]
+    return "\n".join(lines)
 
 
 def run_times_block(runs: list, measured_on: str) -> str:
@@ -98,13 +181,18 @@ def run_times_block(runs: list, measured_on: str) -> str:
     return "\n".join(lines)
 
 
-def make_run_times(fmus: Path | None, names=SCENARIOS) -> str:
-    with tempfile.TemporaryDirectory(prefix="readme_figures_") as work:
-        runs = [run_scenario(name, fmus, Path(work) / name) for name in names]
-    return run_times_block(runs, machine())
+def make_runs(fmus: Path | None, work: Path, names=SCENARIOS) -> dict:
+    """{name: (run, out folder, metrics)}: every scenario run once, for every block."""
+    runs = {}
+    for name in names:
+        out = Path(work) / name
+        run = run_scenario(name, fmus, out)
+        runs[name] = (run, out, case_metrics(name, out))
+    return runs
 
 
-BLOCKS = {"run_times": make_run_times}
+BLOCKS = {"run_times": lambda runs: run_times_block([r for r, _, _ in runs.values()], machine()),
+          "scenarios": scenarios_block}
 
 
 def main(argv=None) -> int:
@@ -126,9 +214,11 @@ def main(argv=None) -> int:
         return 1
     if args.check:
         return 0
-    for name in args.only or BLOCKS:
-        text = replace(text, name, BLOCKS[name](args.fmus))
-        print(f"{args.readme}: block {name} rewritten")
+    with tempfile.TemporaryDirectory(prefix="readme_figures_") as work:
+        runs = make_runs(args.fmus, Path(work))
+        for name in args.only or BLOCKS:
+            text = replace(text, name, BLOCKS[name](runs))
+            print(f"{args.readme}: block {name} rewritten")
     args.readme.write_text(text)
     return 0
 
