@@ -157,7 +157,7 @@ def _sea_states(m, out):
 
 def _swap(m, out):
     return (f"ship and autopilot replaced by third-party C FMUs (degrees, other names): heading within "
-            f"{_largest_deviation(out, 'swap', 'heading'):.2g} rad of our FMUs")
+            f"{_largest_deviation(out, 'swap', 'heading'):.1e} rad of our FMUs")
 
 
 # scenario -> its row's text from {variant label: metrics} and the results folder
