@@ -60,7 +60,7 @@ def test_an_exported_ssp_runs_into_its_own_folder_with_the_scenarios_metrics(tmp
     assert code == 0, err
     toml_run, ssp_run = tmp_path / "results" / "course_change", tmp_path / "results" / "course_change.ssp"
     assert sorted(p.name for p in ssp_run.iterdir()) == [
-        "course_change.csv", "course_change.metadata.json", "course_change.metrics.json"]
+        "course_change.csv", "course_change.metadata.json", "course_change.metrics.json", "nfad-manifest.json"]
     assert json.loads((toml_run / "course_change.metadata.json").read_text())["scenario_file"].endswith(".toml")
     a = json.loads((toml_run / "course_change.metrics.json").read_text())
     b = json.loads((ssp_run / "course_change.metrics.json").read_text())
