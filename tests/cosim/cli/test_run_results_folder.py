@@ -1,12 +1,17 @@
 """`nfad run` into a folder an earlier run wrote: the folder ends with only this run's files
-(cosim/cli/common.py keep_only_this_run); the user's files and files changed since are kept."""
+(cosim/cli/common.py ResultsFolder); the user's files and files changed since are kept."""
 from __future__ import annotations
 
 import json
 
+import pytest
+
 from cosim.cli.common import MANIFEST
 from tests.support.cli import nfad_inline
 from tests.support.scenarios import failing_loop, ship_alone_dict, write_toml
+
+# a 10 s pull-out (enough to draw a PNG) is too short for the residual-yaw-rate fit: scipy warns
+pytestmark = pytest.mark.filterwarnings("ignore::scipy.optimize.OptimizeWarning")
 
 
 def pullout_file(tmp_path, **top):
