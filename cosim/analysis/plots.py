@@ -11,8 +11,10 @@ report (docs/figures.md). matplotlib is imported when a plot is drawn (Agg backe
   with the tolerance, so a 3e-7 rad difference is as visible as a 0.1 rad one.
 * ``against_plot``: a study's metrics against a parameter its cases set (sea_states).
 
-Every logged column is read in the unit it was logged in (``column_units``) and converted to
-the unit drawn (``in_unit``), so a heading logged in deg is not converted twice.
+Every logged column is read in the unit it was logged in and converted to the unit drawn by
+``cosim.core.columns.Columns.in_unit``, the conversion the metrics use too: ``columns`` is
+what ``cosim.core.recorder.read_csv`` gives (units from the run's metadata), so a heading
+logged in deg is drawn as it is, not converted twice.
 """
 from __future__ import annotations
 
@@ -23,8 +25,9 @@ from typing import Optional
 
 import numpy as np
 
-from ..core import units as _units
+from ..core.columns import Columns
 from ..core.scenario import Scenario, slug
+from ..errors import UnitError
 
 STYLES = ("-", "--", "-.", ":")
 
@@ -57,6 +60,13 @@ def metric_label(key: str) -> str:
     """A result key in words with its unit: 'J_deg2' -> 'rudder energy J = ... [deg²]'."""
     if key in METRIC_LABELS:
         return METRIC_LABELS[key]
+    turned = re.fullmatch(r"time_to_(\d+)deg_s", key)
+    if turned:
+        return f"time to {turned.group(1)} deg heading change [s]"
+    if key.endswith("_max_deviation"):
+        return f"{plain(key[:-len('_max_deviation')])}: largest deviation from the reference"
+    if key.endswith("_in_tube"):
+        return f"{plain(key[:-len('_in_tube')])}: inside the tube"
     for suffix, unit in _SUFFIXES:
         if key.endswith(suffix) and len(key) > len(suffix):
             return f"{key[:-len(suffix)].replace('_', ' ')} [{unit}]"
@@ -70,26 +80,23 @@ def plain(name: str) -> str:
 
 # --- units -------------------------------------------------------------------------------
 
-def column_units(system) -> dict:
-    """{logged column: its unit} of a built System: the logging table's unit where it gives
-    one, else the logged variable's declared unit (None: none declared)."""
-    asked = {column: unit for column, _, unit in system.scenario.logging.columns()}
-    return {column: asked.get(column) or e.variable.unit
-            for (column, _), e in zip(system.columns, system.logged)}
+# the unit each drawn quantity is taken in where a column's unit is not known (a CSV without
+# its metadata, a plain dict): SI, what the project's FMUs declare
+_ASSUMED = {"deg": "rad", "deg/s": "rad/s", "rad": "rad", "rad/s": "rad/s", "m": "m"}
 
 
-def in_unit(columns: dict, units: Optional[dict], name: str, wanted: str) -> np.ndarray:
-    """Logged column ``name`` in unit ``wanted``, from the unit it was logged in
-    (``units[name]``). A column without a known unit is taken as SI (rad, rad/s, m: what the
-    project's FMUs declare). The one unit conversion of the plots."""
-    values = np.asarray(columns[name], dtype=float)
-    have = (units or {}).get(name)
-    if have == wanted:
-        return values
-    target = _units.resolve(wanted, {})
-    if have is None:
-        return (values - target.offset) / target.factor
-    return _units.conversion(have, {}, wanted, {}, f"plot of column {name!r}")(values)
+def _table(columns) -> Columns:
+    """``columns`` as a :class:`Columns` (a plain dict: units unknown)."""
+    return columns if isinstance(columns, Columns) else Columns(columns)
+
+
+def _drawn(columns: Columns, name: str, wanted: str) -> np.ndarray:
+    """Column ``name`` in the unit drawn, by ``Columns.in_unit`` (the one conversion of
+    metrics and plots); a column of unknown unit is taken in SI (``_ASSUMED``)."""
+    try:
+        return columns.in_unit(name, wanted, assume=_ASSUMED.get(wanted, wanted))
+    except UnitError as error:
+        raise UnitError(f"plot: {error}") from None
 
 
 # --- helpers -----------------------------------------------------------------------------
@@ -158,11 +165,17 @@ def _zoom(ax, plots, setpoint: float, traces: list) -> None:
 
 # --- one run -----------------------------------------------------------------------------
 
-def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict] = None,
-              title: Optional[str] = None) -> list[Path]:
-    """A figure per metric kind (``<name>_<kind>.png``) and the track (``<name>_track.png``);
-    ``title`` heads them (default: the scenario's description); the files written."""
+def run_plots(scenario: Scenario, columns: dict, out: Path, title: Optional[str] = None,
+              results: Optional[dict] = None) -> list[Path]:
+    """A figure per metric kind (``<name>_<kind>.png``) and the track (``<name>_track.png``)
+    of a run's ``columns`` (a :class:`Columns`: each converted from its unit); ``title``
+    heads them (default: the scenario's description); ``results`` (what
+    ``cosim.analysis.evaluate.evaluate`` gives) marks the metrics on the figures (settling
+    and overshoot, zig-zag overshoots, times to 90/180/360 deg, the residual yaw rate) and
+    states J and the steering operations; the files written."""
     plt = _pyplot()
+    columns = _table(columns)
+    results = results or {}
     out = Path(out)
     title = title or scenario.description or scenario.name
     written = []
@@ -175,7 +188,7 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
             (["rudder"] if actual or order else [])
         fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(9, 2.6 + 2.2 * len(panels)), squeeze=False)
         axes = dict(zip(panels, axes[:, 0]))
-        heading = in_unit(columns, units, spec["heading"], "deg")
+        heading = np.unwrap(_drawn(columns, spec["heading"], "deg"), period=360.0)  # a ship that wraps at 360
         ax = axes["heading"]
         ax.plot(t, heading, c="tab:blue", lw=1.2, label=plain(spec["heading"]))
         if "setpoint_deg" in spec:
@@ -189,7 +202,7 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
         ax.set_ylabel("heading [deg]")
         if "yaw_rate" in spec:
             ay = axes["yaw_rate"]
-            ay.plot(t, in_unit(columns, units, spec["yaw_rate"], "deg/s"), c="tab:purple", lw=1.2,
+            ay.plot(t, _drawn(columns, spec["yaw_rate"], "deg/s"), c="tab:purple", lw=1.2,
                     label=plain(spec["yaw_rate"]))
             ay.axhline(0.0, c="k", lw=0.5)
             ay.set_ylabel("yaw rate [deg/s]")
@@ -200,11 +213,12 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
         if "rudder" in axes:
             ar = axes["rudder"]
             if actual:
-                ar.plot(t, in_unit(columns, units, actual, "deg"), c="tab:blue", lw=1.2, label="rudder angle (actual)")
+                ar.plot(t, _drawn(columns, actual, "deg"), c="tab:blue", lw=1.2, label="rudder angle (actual)")
             if order:
-                ar.step(t, in_unit(columns, units, order, "deg"), where="post", c="tab:orange", ls="--", lw=1.0,
+                ar.step(t, _drawn(columns, order, "deg"), where="post", c="tab:orange", ls="--", lw=1.0,
                         label="rudder order")
             ar.set_ylabel("rudder [deg]")
+        _mark_metrics(axes, kind, spec, results.get(kind) or {}, t, heading)
         for name, ax in axes.items():
             ax.grid(True, alpha=0.3)
             if name == "heading" and ax.child_axes:  # the zoom is bottom right: keep the legend clear of it
@@ -212,28 +226,85 @@ def run_plots(scenario: Scenario, columns: dict, out: Path, units: Optional[dict
             else:
                 ax.legend(loc="best", fontsize=8)
         axes[panels[-1]].set_xlabel("time [s]")
-        fig.suptitle(f"{title}: {kind.replace('_', ' ')}", fontsize=10)
+        fig.suptitle(f"{title}: {KIND_WORDS.get(kind, kind.replace('_', ' '))}", fontsize=10)
         fig.tight_layout()
         written.append(_save(fig, out / f"{scenario.name}_{kind}.png", plt))
         if {"north", "east"} <= spec.keys():
-            written.append(track_plot(scenario, columns, kind, spec, out, title, units))
+            written.append(track_plot(scenario, columns, kind, spec, out, title))
     return written
 
 
-def track_plot(scenario: Scenario, columns: dict, kind: str, spec: dict, out: Path, title: str,
-               units: Optional[dict] = None) -> Path:
+KIND_WORDS = {"course_keeping": "course keeping", "turning_circle": "turning circle", "zigzag": "zig-zag test",
+              "pullout": "pull-out test"}
+
+
+def _finite(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _mark_metrics(axes: dict, kind: str, spec: dict, r: dict, t, heading) -> None:
+    """The metrics of ``r`` (one kind's results) drawn where they were measured."""
+    ax = axes["heading"]
+    box = dict(boxstyle="round,pad=0.3", fc="white", ec="0.7", alpha=0.9)
+    if kind == "course_keeping":
+        t_c = float(r.get("change_time_s", 0.0) or 0.0)
+        setpoint = float(spec.get("setpoint_deg", 0.0))
+        if _finite(r.get("settling_time_s")):
+            ts = t_c + r["settling_time_s"]
+            ax.axvline(ts, c="tab:green", ls=":", lw=1.2, label=f"settled into ±2 deg (t = {ts:.0f} s)")
+        if _finite(r.get("overshoot_deg")) and r["overshoot_deg"] > 0 and _finite(r.get("peak_time_s")):
+            sign = 1.0 if float(r.get("change_deg", 1.0) or 1.0) >= 0 else -1.0
+            tp = t_c + r["peak_time_s"]
+            ax.plot(tp, setpoint + sign * r["overshoot_deg"], "v", c="tab:red", ms=7,
+                    label=f"overshoot {r['overshoot_deg']:.2f} deg (t = {tp:.0f} s)")
+        where = axes.get("rudder", ax)
+        parts = []
+        if _finite(r.get("J_deg2")):
+            parts.append(f"J = Σδ² = {r['J_deg2']:.0f} deg²")
+        if _finite(r.get("steering_operations")):
+            parts.append(f"{r['steering_operations']:.0f} steering operations")
+        if parts:
+            # top centre: the rudder is large only in the turn (left), the legend is at the right
+            where.text(0.5, 0.96, ", ".join(parts), transform=where.transAxes, ha="center", va="top",
+                       fontsize=8, bbox=box, gid="metrics")
+    elif kind == "zigzag":
+        a = float(spec["angle_deg"])
+        side = float(r.get("side", 1.0) or 1.0) if _finite(r.get("side")) else 1.0
+        psi0 = float(np.interp(r["first_execute_s"], t, heading)) if _finite(r.get("first_execute_s")) else 0.0
+        for key, time_key, sign, label in (("first_overshoot_deg", "first_overshoot_time_s", side, "1st"),
+                                          ("second_overshoot_deg", "second_overshoot_time_s", -side, "2nd")):
+            if _finite(r.get(key)) and _finite(r.get(time_key)):
+                y = psi0 + sign * (a + r[key])
+                ax.plot(r[time_key], y, "v" if sign > 0 else "^", c="tab:red", ms=7,
+                        label=f"{label} overshoot {r[key]:.1f} deg (t = {r[time_key]:.0f} s)")
+    elif kind == "turning_circle":
+        t0 = float(spec.get("execute_time", 0.0))
+        psi0 = float(np.interp(t0, t, heading))
+        turn = 1.0 if heading[-1] >= psi0 else -1.0
+        for angle in (90, 180, 360):
+            if _finite(r.get(f"time_to_{angle}deg_s")):
+                ta = t0 + r[f"time_to_{angle}deg_s"]
+                ax.plot(ta, psi0 + turn * angle, "o", ms=5, c="tab:red",
+                        label=f"heading changed {angle} deg (t = {ta:.0f} s)")
+    elif kind == "pullout" and "yaw_rate" in axes and _finite(r.get("residual_yaw_rate_deg_s")):
+        axes["yaw_rate"].axhline(r["residual_yaw_rate_deg_s"], c="tab:red", ls=":", lw=1.0,
+                                 label=f"residual yaw rate {r['residual_yaw_rate_deg_s']:.2g} deg/s (fit)")
+
+
+def track_plot(scenario: Scenario, columns: dict, kind: str, spec: dict, out: Path, title: str) -> Path:
     """North against east with the start marker; for a turning circle the execute point, the
     advance, transfer (at 90 deg) and tactical diameter (at 180 deg) of ``metrics.turning_circle``."""
     plt = _pyplot()
+    columns = _table(columns)
     t = np.asarray(columns["time"], dtype=float)
-    north = in_unit(columns, units, spec["north"], "m")
-    east = in_unit(columns, units, spec["east"], "m")
+    north = _drawn(columns, spec["north"], "m")
+    east = _drawn(columns, spec["east"], "m")
     fig, ax = plt.subplots(figsize=(9.5, 7))
     ax.plot(east, north, c="tab:blue", lw=1.2, label="track (midship)")
     ax.plot(east[0], north[0], "o", c="tab:green", ms=8, label=f"start (t = {t[0]:g} s)")
     ax.plot(east[-1], north[-1], "s", c="tab:red", ms=6, label=f"end (t = {t[-1]:g} s)")
     if kind == "turning_circle":
-        _turning_annotations(ax, t, north, east, in_unit(columns, units, spec["heading"], "rad"), spec)
+        _turning_annotations(ax, t, north, east, _drawn(columns, spec["heading"], "rad"), spec)
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -288,14 +359,13 @@ def _figure_file(scenario: Scenario, title: Optional[str], what: str) -> str:
     return f"{scenario.name}_{what}.png"
 
 
-def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[list] = None) -> list[Path]:
+def overlay_plots(scenario: Scenario, runs: list, out: Path) -> list[Path]:
     """The heading of every case on one axes and the rudder of every case (a panel each,
-    actual angle and order); ``runs`` [(case scenario, label, columns)], ``units`` a
-    ``column_units`` per run. Titles from ``[plots]`` (Fig. 5.2 / 5.3 for steering_step)."""
+    actual angle and order); ``runs`` [(case scenario, label, columns)], each case's
+    columns a :class:`Columns`. Titles from ``[plots]`` (Fig. 5.2 / 5.3 for steering_step)."""
     plt = _pyplot()
     out = Path(out)
-    units = units or [None] * len(runs)
-    cases = [(case, label, columns, u, kind_spec) for (case, label, columns), u in zip(runs, units)
+    cases = [(case, label, _table(columns), kind_spec) for case, label, columns in runs
              if (kind_spec := next(((k, s) for k, s in case.metrics.items() if "heading" in s), None))]
     if not cases:
         return []
@@ -306,12 +376,12 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[lis
     def style(i):
         return dict(c=colours[i % len(colours)], ls=STYLES[i % len(STYLES)], lw=1.3)
 
-    fig, ax = plt.subplots(figsize=(10, 5.5))
+    fig, ax = plt.subplots(figsize=(11.5, 5.5), layout="constrained")
     traces = []
     setpoint = None
-    for i, (case, label, columns, u, (kind, spec)) in enumerate(cases):
+    for i, (case, label, columns, (kind, spec)) in enumerate(cases):
         t = np.asarray(columns["time"], dtype=float)
-        y = in_unit(columns, u, spec["heading"], "deg")
+        y = np.unwrap(_drawn(columns, spec["heading"], "deg"), period=360.0)
         ax.plot(t, y, label=label, **style(i))
         traces.append((t, y, style(i)))
         if "setpoint_deg" in spec:
@@ -322,66 +392,63 @@ def overlay_plots(scenario: Scenario, runs: list, out: Path, units: Optional[lis
     ax.set_xlabel("time [s]")
     ax.set_ylabel("heading [deg]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
+    # outside the axes: inside, a legend of several cases hides the turn (the curves' steep part)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     heading_title = plots.heading_figure or f"{scenario.name}: heading of every case"
     ax.set_title(heading_title, fontsize=10)
-    fig.tight_layout()
     written.append(_save(fig, out / _figure_file(scenario, plots.heading_figure, "heading"), plt))
 
-    rudders = [(c, label, columns, u, _rudder_columns(c, kind, spec))
-               for c, label, columns, u, (kind, spec) in cases]
-    rudders = [r for r in rudders if any(r[4])]
+    rudders = [(c, label, columns, _rudder_columns(c, kind, spec))
+               for c, label, columns, (kind, spec) in cases]
+    rudders = [r for r in rudders if any(r[3])]
     if rudders:
-        fig, axes = plt.subplots(len(rudders), 1, sharex=True, sharey=True,
+        fig, axes = plt.subplots(len(rudders), 1, sharex=True, sharey=True, layout="constrained",
                                  figsize=(10, 1.2 + 2.2 * len(rudders)), squeeze=False)
-        for i, ((case, label, columns, u, (actual, order)), ax) in enumerate(zip(rudders, axes[:, 0])):
+        for i, ((case, label, columns, (actual, order)), ax) in enumerate(zip(rudders, axes[:, 0])):
             t = np.asarray(columns["time"], dtype=float)
             c = colours[[x[1] for x in cases].index(label) % len(colours)]
             if actual:
-                ax.plot(t, in_unit(columns, u, actual, "deg"), c=c, lw=1.2, label=f"{label}: rudder angle (actual)")
+                ax.plot(t, _drawn(columns, actual, "deg"), c=c, lw=1.2, label=f"{label}: rudder angle (actual)")
             if order:
-                ax.step(t, in_unit(columns, u, order, "deg"), where="post", c="k", ls="--", lw=0.8,
+                ax.step(t, _drawn(columns, order, "deg"), where="post", c="k", ls="--", lw=0.8,
                         label=f"{label}: rudder order")
             ax.set_ylabel("rudder [deg]")
             ax.grid(True, alpha=0.3)
             ax.legend(loc="best", fontsize=8)
         axes[-1, 0].set_xlabel("time [s]")
         fig.suptitle(plots.rudder_figure or f"{scenario.name}: rudder of every case", fontsize=10)
-        fig.tight_layout()
         written.append(_save(fig, out / _figure_file(scenario, plots.rudder_figure, "rudder"), plt))
     return written
 
 
-def deviation_plot(scenario: Scenario, runs: list, out: Path, units: Optional[list] = None) -> Optional[Path]:
+def deviation_plot(scenario: Scenario, runs: list, out: Path) -> Optional[Path]:
     """|signal - reference| of every case of ``[compare]``, on the reference's times, a panel
     per signal on a log axis, with the tube's abs_tol: ``<name>_deviation.png``."""
     spec = scenario.compare
     if spec is None:
         return None
     plt = _pyplot()
-    units = units or [None] * len(runs)
-    by_label = {label: (columns, u) for (_, label, columns), u in zip(runs, units)}
-    ref, ref_units = by_label[spec.reference]
+    by_label = {label: _table(columns) for _, label, columns in runs}
+    ref = by_label[spec.reference]
     others = [label for _, label, _ in runs if label != spec.reference]
     fig, axes = plt.subplots(len(spec.signals), 1, sharex=True, figsize=(10, 1.5 + 2.6 * len(spec.signals)),
                              squeeze=False)
     tr = np.asarray(ref["time"], dtype=float)
     for signal, ax in zip(spec.signals, axes[:, 0]):
-        unit = (ref_units or {}).get(signal) or ""
+        unit = ref.units.get(signal) or ""
         yr = np.asarray(ref[signal], dtype=float)
         floor = spec.abs_tol * 1e-9
         for i, label in enumerate(others):
-            columns, u = by_label[label]
-            y = np.asarray(columns[signal], dtype=float)
-            if (u or {}).get(signal) != (ref_units or {}).get(signal) and u and ref_units:
-                y = in_unit(columns, u, signal, ref_units[signal])
+            columns = by_label[label]
+            y = columns.in_unit(signal, unit, assume=unit) if unit else np.asarray(columns[signal], dtype=float)
             dev = np.abs(np.interp(tr, np.asarray(columns["time"], dtype=float), y) - yr)
             worst = float(np.max(dev)) if dev.size else math.nan
             ax.semilogy(tr, np.maximum(dev, floor), ls=STYLES[i % len(STYLES)], lw=1.1,
                         label=f"{label} (largest {worst:.2g} {unit})" if worst > 0 else f"{label} (identical)")
         ax.axhline(spec.abs_tol, c="tab:red", ls="--", lw=1.0, label=f"tolerance {spec.abs_tol:g} {unit}")
         ax.set_ylabel(f"|{plain(signal)} - reference|" + (f" [{unit}]" if unit else ""))
-        ax.set_ylim(bottom=floor)
+        top = max([spec.abs_tol] + [float(np.max(line.get_ydata())) for line in ax.get_lines()])
+        ax.set_ylim(floor, top * 3.0)  # the tolerance line inside the axes, not on its edge
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(loc="lower right", fontsize=8)
     axes[-1, 0].set_xlabel("time [s]")

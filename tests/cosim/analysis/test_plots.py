@@ -3,6 +3,7 @@ of the figures (axes, labels, lines, annotations, data ranges), never their pixe
 figures are caught as they are saved."""
 from __future__ import annotations
 
+import copy
 import math
 from pathlib import Path
 from types import SimpleNamespace
@@ -13,7 +14,10 @@ import pytest
 from cosim import study
 from cosim.analysis import plots
 from cosim.core import system
+from cosim.core.columns import Columns
+from cosim.core.recorder import read_csv
 from cosim.core.scenario import ScenarioError, from_dict, load
+from cosim.errors import UnitError
 from cosim.sweep import plots as sweep_plots
 from tests.support.scenarios import build_scenario, ship_alone_dict
 
@@ -84,27 +88,64 @@ def turning_scenario(rudder: bool = True):
 
 # --- units ---------------------------------------------------------------------------------
 
-def test_a_column_is_converted_from_the_unit_it_was_logged_in():
-    columns = {"a": np.array([math.pi]), "b": np.array([180.0])}
-    assert plots.in_unit(columns, {"a": "rad"}, "a", "deg")[0] == pytest.approx(180.0)
-    assert plots.in_unit(columns, {"b": "deg"}, "b", "deg")[0] == 180.0
-    assert plots.in_unit(columns, {"b": "deg"}, "b", "rad")[0] == pytest.approx(math.pi)
-    assert plots.in_unit(columns, {}, "a", "deg")[0] == pytest.approx(180.0)  # no unit known: SI
-    assert plots.in_unit({"v": np.array([1.0])}, {"v": "kn"}, "v", "m/s")[0] == pytest.approx(1852 / 3600)
+def test_a_column_is_drawn_converted_from_the_unit_it_was_logged_in_by_columns_in_unit(tmp_path, saved):
+    columns = course_change_columns(deg=True)
+    table = Columns(columns, {"ship.heading": "deg", "autopilot.rudder_order": "rad", "ship.rudder_angle": "rad"})
+    plots.run_plots(course_scenario(), table, tmp_path)
+    heading_ax, rudder_ax = saved["cc_course_keeping.png"].axes
+    np.testing.assert_array_equal(lines_of(heading_ax)["heading"].get_ydata(), columns["ship.heading"])
+    np.testing.assert_allclose(lines_of(rudder_ax)["rudder order"].get_ydata(),
+                               np.degrees(columns["autopilot.rudder_order"]), rtol=1e-15)
 
 
-def test_a_heading_logged_in_degrees_is_drawn_in_degrees_not_converted_twice(tmp_path, saved):
-    plots.run_plots(course_scenario(), course_change_columns(deg=True), tmp_path, units={"ship.heading": "deg"})
+def test_a_column_of_unknown_unit_is_drawn_as_si_and_one_of_another_quantity_is_refused(tmp_path, saved):
+    plots.run_plots(course_scenario(), course_change_columns(), tmp_path)  # a plain dict: units unknown
     heading = lines_of(saved["cc_course_keeping.png"].axes[0])["heading"]
     assert max(heading.get_ydata()) == pytest.approx(50.0, abs=0.5)
+    table = Columns(course_change_columns(), {"ship.heading": "m"})
+    with pytest.raises(UnitError, match=r"plot: .*'ship.heading'"):
+        plots.run_plots(course_scenario(), table, tmp_path)
 
 
-def test_column_units_are_the_logging_tables_unit_or_the_variables_declared_one(fmus_dir):
-    data = ship_alone_dict()
-    data["logging"] = {"variables": {"heading": {"variable": "ship.heading", "unit": "deg"},
-                                     "ship.yaw_rate": "ship.yaw_rate"}}
-    units = plots.column_units(system.build(build_scenario(data), fmus_dir))
-    assert units == {"heading": "deg", "ship.yaw_rate": "rad/s"}
+def _figure_data(figures: dict) -> dict:
+    """{(file, axes index, line label): (x, y)} of every labelled line of the figures."""
+    return {(name, i, label): (np.asarray(line.get_xdata(), dtype=float), np.asarray(line.get_ydata(), dtype=float))
+            for name, fig in figures.items() for i, ax in enumerate(fig.axes)
+            for label, line in lines_of(ax).items()}
+
+
+def test_the_swap_study_logging_heading_in_deg_draws_the_same_figures_as_logging_it_in_rad(
+        tmp_path, saved, fmus_dir):
+    base = load(SCENARIOS / "swap.toml").model_dump(mode="python", by_alias=True, exclude={"source"})
+    base["stop_time"] = 40.0
+    drawn = {}
+    for unit in ("rad", "deg"):
+        data = copy.deepcopy(base)
+        for table in [data] + data["variants"]:
+            if table.get("logging"):
+                table["logging"]["variables"]["heading"]["unit"] = unit
+        scenario = from_dict(data, f"swap.toml, heading in {unit}", SCENARIOS / "swap.toml")
+        lines = study.run_study(scenario, fmus=fmus_dir, out=tmp_path / unit)
+        heading_line, = [line for line in lines if line.startswith("  C ship: heading: inside the tube")]
+        assert heading_line.endswith(f" {unit}")  # the deviation in the unit logged
+        assert read_csv(tmp_path / unit / "swap_c_ship" / "swap_c_ship.csv").units["heading"] == unit
+        drawn[unit] = _figure_data(saved)
+        saved.clear()
+    rad, deg = drawn["rad"], drawn["deg"]
+    same = {key for key in rad if key[0] != "swap_deviation.png"}
+    assert same and same <= deg.keys()
+    assert {"swap_heading.png", "swap_rudder.png", "swap_c_ship_course_keeping.png"} <= {k[0] for k in same}
+    for key in same:
+        np.testing.assert_allclose(deg[key][1], rad[key][1], rtol=1e-12, atol=1e-12, err_msg=str(key))
+    # the deviation plot is in the unit logged (the tube's abs_tol is in it too): deg = rad * 180 / pi
+    def deviations(figures):
+        return {k[2].split(" (")[0]: v[1] for k, v in figures.items()
+                if k[:2] == ("swap_deviation.png", 0) and not k[2].startswith("tolerance")}
+    dev_rad, dev_deg = deviations(rad), deviations(deg)
+    assert dev_rad.keys() == dev_deg.keys() >= {"C ship", "C ship + C PID"}
+    for label in ("C ship", "C ship + C PID"):
+        big = dev_rad[label] > 1e-10
+        np.testing.assert_allclose(dev_deg[label][big], np.degrees(dev_rad[label][big]), rtol=1e-6)
 
 
 # --- one run -------------------------------------------------------------------------------
@@ -216,14 +257,15 @@ def test_a_tube_comparison_deviation_of_3e_7_rad_is_visible_on_the_deviation_plo
     ref = {"time": t, "heading": np.sin(t / 100), "rudder": np.cos(t / 50), "rudder_order": np.cos(t / 50)}
     other = dict(ref, heading=ref["heading"] + 3e-7 * np.sin(t / 30), rudder=ref["rudder"] + 0.002)
     cases = [(None, "our FMUs", ref), (None, "C ship", other), (None, "C ship + C PID", dict(ref))]
-    units = [{"heading": "rad", "rudder": "rad"}] * 3
-    path = plots.deviation_plot(scenario, cases, tmp_path, units)
+    cases = [(c, label, Columns(columns, {"heading": "rad", "rudder": "rad"})) for c, label, columns in cases]
+    path = plots.deviation_plot(scenario, cases, tmp_path)
     assert path.name == "swap_deviation.png"
     heading_ax, rudder_ax = saved["swap_deviation.png"].axes
     assert heading_ax.get_yscale() == "log" and heading_ax.get_ylabel() == "|heading - reference| [rad]"
     drawn = lines_of(heading_ax)
     assert max(drawn["C ship (largest 3e-07 rad)"].get_ydata()) == pytest.approx(3e-7, rel=1e-3)
     assert heading_ax.get_ylim()[0] < 3e-8  # the axis reaches well below the deviation
+    assert heading_ax.get_ylim()[1] > 0.002  # and above the tolerance line (0.001), which is not on its edge
     assert "C ship + C PID (identical)" in drawn
     assert drawn["tolerance 0.001 rad"].get_ydata()[0] == 0.001
     assert max(lines_of(rudder_ax)["C ship (largest 0.002 rad)"].get_ydata()) == pytest.approx(0.002)
@@ -251,7 +293,7 @@ def test_a_study_titles_each_cases_figure_with_its_label(tmp_path, saved):
         case = scenario.model_copy(update={"name": f"tc_{label}"})
         (tmp_path / case.name).mkdir()
         cases.append((case, label, turning_columns(direction)))
-    study._study_figures(scenario, cases, [None, None], [{}, {}], tmp_path)
+    study._study_figures(scenario, cases, [{}, {}], tmp_path)
     assert saved["tc_port_turning_circle.png"]._suptitle.get_text() == "tc: port: turning circle"
     assert "starboard and port" not in saved["tc_port_track.png"].axes[0].get_title()
     assert set(lines_of(saved["tc_heading.png"].axes[0])) == {"starboard", "port"}
@@ -269,7 +311,8 @@ def test_a_plots_column_that_is_not_logged_is_refused_before_the_run(fmus_dir):
 
 def test_metric_and_axis_names_read_as_words():
     assert plots.metric_label("J_deg2") == "rudder energy J = Σδ² [deg²]"
-    assert plots.metric_label("time_to_270deg_s") == "time to 270deg [s]"
+    assert plots.metric_label("time_to_270deg_s") == "time to 270 deg heading change [s]"
+    assert plots.metric_label("heading_max_deviation") == "heading: largest deviation from the reference"
     assert plots.plain("disturbances.sea_state") == "sea state"
 
 
@@ -312,3 +355,75 @@ def test_without_metrics_the_plots_columns_are_not_needed(fmus_dir):
     data = ship_alone_dict()
     data["plots"] = {"rudder_angle": "rudder"}
     assert system.build(build_scenario(data), fmus_dir).scenario.plots.rudder_angle == "rudder"
+
+
+# --- the metrics drawn where they were measured -----------------------------------------------
+
+def test_a_course_keeping_figure_marks_the_settling_time_and_overshoot_and_states_j(tmp_path, saved):
+    from cosim.analysis.evaluate import evaluate
+    scenario, columns = course_scenario(), course_change_columns()
+    columns["ship.heading"] = columns["ship.heading"] * 1.04  # 2 deg past 50 deg: an overshoot
+    results = evaluate(scenario, columns)
+    plots.run_plots(scenario, columns, tmp_path, results=results)
+    heading_ax, rudder_ax = saved["cc_course_keeping.png"].axes
+    r = results["course_keeping"]
+    drawn = lines_of(heading_ax)
+    settled, = [v for k, v in drawn.items() if k.startswith("settled into ±2 deg")]
+    assert settled.get_xdata()[0] == pytest.approx(r["settling_time_s"])
+    peak, = [v for k, v in drawn.items() if k.startswith(f"overshoot {r['overshoot_deg']:.2f} deg")]
+    assert peak.get_ydata()[0] == pytest.approx(50.0 + r["overshoot_deg"])
+    text, = [t.get_text() for t in rudder_ax.texts if t.get_gid() == "metrics"]
+    assert text == f"J = Σδ² = {r['J_deg2']:.0f} deg², {r['steering_operations']:.0f} steering operations"
+
+
+def test_a_zig_zag_figure_marks_both_overshoots_at_their_peaks(tmp_path, saved):
+    from cosim.analysis.evaluate import evaluate
+    t = np.arange(0.0, 400.0, 0.5)
+    heading = np.radians(27.0) * np.sin(2 * np.pi * (t - 10.0).clip(0) / 180.0)
+    rudder = np.where(t < 10.0, 0.0, np.radians(20.0) * np.sign(np.cos(2 * np.pi * (t - 10.0) / 180.0 - 0.9)))
+    data = ship_alone_dict(name="zz")
+    data["metrics"] = {"zigzag": {"heading": "ship.heading", "rudder": "ship.rudder_angle", "angle_deg": 20.0}}
+    scenario = from_dict(data)
+    columns = {"time": t, "ship.heading": heading, "ship.rudder_angle": rudder}
+    results = evaluate(scenario, columns)
+    plots.run_plots(scenario, columns, tmp_path, results=results)
+    drawn = lines_of(saved["zz_zigzag.png"].axes[0])
+    r = results["zigzag"]
+    first, = [v for k, v in drawn.items() if k.startswith("1st overshoot")]
+    second, = [v for k, v in drawn.items() if k.startswith("2nd overshoot")]
+    assert first.get_ydata()[0] == pytest.approx(20.0 + r["first_overshoot_deg"]) == pytest.approx(27.0, abs=0.05)
+    assert second.get_ydata()[0] == pytest.approx(-20.0 - r["second_overshoot_deg"]) == pytest.approx(-27.0, abs=0.05)
+    assert saved["zz_zigzag.png"]._suptitle.get_text().endswith(": zig-zag test")
+
+
+def test_a_turning_circle_figure_marks_the_times_to_90_180_and_360_deg(tmp_path, saved):
+    from cosim.analysis.evaluate import evaluate
+    scenario, columns = turning_scenario(), turning_columns()
+    results = evaluate(scenario, columns)
+    plots.run_plots(scenario, columns, tmp_path, results=results)
+    drawn = lines_of(saved["tc_turning_circle.png"].axes[0])
+    for angle in (90, 180, 360):
+        mark, = [v for k, v in drawn.items() if k.startswith(f"heading changed {angle} deg")]
+        assert mark.get_xdata()[0] == pytest.approx(10.0 + angle, abs=0.01)  # 1 deg/s from t = 10 s
+        assert mark.get_ydata()[0] == pytest.approx(angle)
+
+
+def test_a_heading_that_wraps_at_360_deg_is_drawn_continuous(tmp_path, saved):
+    columns = turning_columns()
+    columns["ship.heading"] = np.mod(columns["ship.heading"], 2 * np.pi)
+    plots.run_plots(turning_scenario(), columns, tmp_path)
+    heading = lines_of(saved["tc_turning_circle.png"].axes[0])["heading"].get_ydata()
+    assert np.max(np.abs(np.diff(heading))) < 1.0 and heading[-1] == pytest.approx(489.5, abs=0.01)
+
+
+def test_a_studys_markdown_table_names_metrics_in_words_says_never_for_no_settling_and_puts_wall_time_last():
+    from cosim.analysis.tables import markdown_table
+    rows = [{"case": "6 s", "wall_time_s": 3.0, "J_deg2": 5610.4, "settling_time_s": math.nan, "heading_in_tube": True},
+            {"case": "8 s", "wall_time_s": 2.0, "J_deg2": 4467.0, "settling_time_s": 201.8, "heading_in_tube": False}]
+    text = markdown_table(rows, list(rows[0]), {"6 s": {"J_deg2": 6127.88}})
+    lines = text.splitlines()
+    assert lines[0] == "| metric | 6 s | 8 s | reference |"
+    assert lines[2] == "| rudder energy J = Σδ² [deg²] | 5610 | 4467 | 6 s: 6128 |"
+    assert lines[3] == "| settling time (±2 deg) [s] | never | 201.8 | - |"
+    assert lines[4] == "| heading: inside the tube | yes | no | - |"
+    assert lines[-1] == "| wall time [s] | 3 | 2 | - |"
