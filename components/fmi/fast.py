@@ -114,4 +114,44 @@ class Port:
                 put_one(kind, spec, value)
             after_put(kind)
             return True
-        return write
+        if kind not in ("real", "integer") or any(spec.kind != "input" for spec in chosen):
+            return write
+        return _input_writer(slave, kind, chosen, write)
+
+
+def _input_writer(slave, kind: str, chosen: tuple, write):
+    """The writer of inputs only (the hot path: a master's transfers), with the checks of
+    ``VariableSpec.check`` done for all values at once: finiteness of Reals in one sum
+    (non-finite, or finite values whose sum overflows, go to ``write``), the range and
+    choices only where a variable declares them. An input has no fixed-parameter rule
+    and no validation, so when every value passes, setting them is the glue's ``_set``
+    (the shim passes floats for fmi2Real and ints for fmi2Integer, which ``coerce``
+    leaves as they are); otherwise ``write`` (the glue's own path) sets them and logs
+    each refusal."""
+    names = tuple(spec.name for spec in chosen)
+    checked = tuple((i, spec.check) for i, spec in enumerate(chosen)
+                    if spec.min is not None or spec.max is not None or spec.choices)
+    real = kind == "real"
+    step_complete = states.STEP_COMPLETE
+    after_put = slave._after_put
+
+    def write_inputs(values):
+        if slave._phase != step_complete:
+            return False
+        if real:
+            total = sum(values)
+            if total - total != 0.0:  # inf - inf and nan - nan are nan
+                return write(values)
+        for i, check in checked:
+            if check(values[i]) is not None:
+                return write(values)
+        model = slave.model
+        try:
+            for name, value in zip(names, values):
+                setattr(model, name, value)
+        except Exception:  # noqa: BLE001 - the glue's path sets them again, reporting what raised
+            return write(values)
+        slave._inputs_changed = True
+        after_put(kind)
+        return True
+    return write_inputs

@@ -110,7 +110,10 @@ class _SlaveMethods:
         self._initial_outputs = False
         self._warned = set()
         self._inputs_changed = False
+        # the model's step_warning(h) depends on h and the parameters only: asked again
+        # when the step size differs from the last one asked or a parameter was set
         self._step_warning = getattr(self.model, "step_warning", None)
+        self._checked_step = None
         for spec in self.specs:
             self.register_variable(self._variable(spec))
         # value reference -> spec, per FMI type: the get/set paths below look names up
@@ -146,6 +149,7 @@ class _SlaveMethods:
                 return
             previous = getattr(self.model, spec.name)
             setattr(self.model, spec.name, value)
+            self._checked_step = None  # the step warning may change with a parameter
             error = self._validation_error()
             if error is not None and (error.name == spec.name or self._phase == states.STEP_COMPLETE):
                 setattr(self.model, spec.name, previous)
@@ -182,12 +186,17 @@ class _SlaveMethods:
         """Run ``action``; log any exception with its traceback instead of raising."""
         try:
             return action()
-        except ParameterError as error:
-            self.log_error(f"{self.instance_name}: {what}: {error}")
-        except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
-            self._phase = states.ERROR if self._phase == states.STEP_COMPLETE else self._phase
-            self.log_error(f"{self.instance_name}: {what} failed:\n{traceback.format_exc()}")
+        except Exception as error:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            self._log_failure(what, error)
         return failure
+
+    def _log_failure(self, what: str, error: Exception) -> None:
+        """What ``_guarded`` does with an exception (call it inside the ``except``)."""
+        if isinstance(error, ParameterError):
+            self.log_error(f"{self.instance_name}: {what}: {error}")
+            return
+        self._phase = states.ERROR if self._phase == states.STEP_COMPLETE else self._phase
+        self.log_error(f"{self.instance_name}: {what} failed:\n{traceback.format_exc()}")
 
     # ------------------------------------------------------------------ FMI calls
     def _allowed(self, call: str) -> bool:
@@ -244,9 +253,9 @@ class _SlaveMethods:
         # (fmi2Reset included) whenever do_step returns False (measured: a discarded step,
         # then fmi2Reset and a successful step, still reads true). A step that was
         # attempted and failed returns False (fmi2Discard without the shim).
-        if not self._allowed("fmi2DoStep"):
+        if self._phase != states.STEP_COMPLETE and not self._allowed("fmi2DoStep"):
             return True
-        if not (step_size > 0.0 and math.isfinite(step_size) and math.isfinite(current_time)):
+        if not (0.0 < step_size < math.inf and -math.inf < current_time < math.inf):
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: communication step "
                            f"{step_size!r} at t = {current_time!r} must be finite and > 0; nothing changed")
             return True
@@ -262,10 +271,12 @@ class _SlaveMethods:
             return result
         try:
             check = self._step_warning
-            warning = check(step_size) if check is not None else None
-            if warning and warning not in self._warned:  # once per instance and message
-                self._warned.add(warning)
-                self.log_warning(f"{self.instance_name}: {warning}")
+            if check is not None and step_size != self._checked_step:
+                warning = check(step_size)
+                if warning and warning not in self._warned:  # once per instance and message
+                    self._warned.add(warning)
+                    self.log_warning(f"{self.instance_name}: {warning}")
+                self._checked_step = step_size
             self.model.advance(current_time, step_size)
             return True
         except ParameterError as error:
@@ -342,8 +353,14 @@ class _SlaveMethods:
                            f"{traceback.format_exc()}")
 
     def _after_put(self, kind) -> None:
-        if self._inputs_changed and self._phase == states.STEP_COMPLETE and hasattr(self.model, "refresh_outputs"):
-            self._guarded("refresh outputs after set" + kind.capitalize(), self.model.refresh_outputs)
+        if not self._inputs_changed:
+            return
+        refresh = getattr(self.model, "refresh_outputs", None) if self._phase == states.STEP_COMPLETE else None
+        if refresh is not None:
+            try:
+                refresh()
+            except Exception as error:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+                self._log_failure("refresh outputs after set" + kind.capitalize(), error)
         self._inputs_changed = False
 
     def set_real(self, vrs, values):
@@ -399,6 +416,7 @@ class _SlaveMethods:
             self._start_time = state["start_time"]
             self._stop_time = state["stop_time"]
             self._initial_outputs = state["initial_outputs"]
+            self._checked_step = None
         self._guarded("fmi2SetFMUstate", restore)
 
     @staticmethod

@@ -28,41 +28,88 @@ def due(system, tick: int) -> list[str]:
     return [name for name in system.order if tick % system.multiples[name] == 0]
 
 
-def _step(coupling, system, name: str, tick: int, time_of) -> None:
-    """One doStep of ``name`` from t_k: its step m h, the same every time (as other
-    masters pass it; an FMU summing its steps sees one constant), except the last,
-    which ends exactly at the stop time."""
-    m = system.multiples[name]
-    size = m * system.scenario.step
-    if tick + m >= system.ticks:
-        size = time_of(system.ticks) - time_of(tick)
-    coupling.instances[name].do_step(time_of(tick), size)
+class _Plan:
+    """What one base step calls, looked up once: per component (in ``order``) its
+    multiple m, its transfer functions, its doStep (bound to the instance) and its refresh
+    functions; and the times. Time is t_k = t0 + k h from the integer tick k; a
+    component's step is m h, the same every time (as other masters pass it; an FMU
+    summing its steps sees one constant), except the last, which ends exactly at the
+    stop time."""
+
+    def __init__(self, coupling, system, time_of):
+        self.order = list(system.order)
+        self.multiples = [system.multiples[name] for name in self.order]
+        self.writes = [coupling.writes(name) for name in self.order]
+        self.steps = [coupling.instances[name].do_step for name in self.order]
+        self.reads = [coupling.reads(name) for name in self.order]
+        self.h = system.scenario.step
+        self.ticks = system.ticks
+        self.time_of = time_of
+        self.after_step = system.scenario.output_visibility == "after_step"
+
+    def size(self, m: int, tick: int) -> float:
+        if tick + m >= self.ticks:
+            return self.time_of(self.ticks) - self.time_of(tick)
+        return m * self.h
 
 
-def jacobi_step(coupling, system, tick: int, time_of) -> None:
-    stepping = due(system, tick)
-    coupling.transfer(targets=stepping)
-    for name in stepping:
-        _step(coupling, system, name, tick, time_of)
-    after_step = system.scenario.output_visibility == "after_step"
-    if system.single_rate:  # every component's step ends at the next tick
-        for name in stepping:
-            coupling.refresh(name)
-        return
-    for name in system.order:  # those whose step ends at the next tick: now visible
-        if (tick + 1) % system.multiples[name] == 0 or (after_step and name in stepping):
-            coupling.refresh(name)
+def jacobi(coupling, system, time_of):
+    """Jacobi: returns step(tick)."""
+    plan = _Plan(coupling, system, time_of)
+    if system.single_rate:  # every component steps every tick; its step ends at the next tick
+        writes = [w for ws in plan.writes for w in ws]
+        steps, reads = plan.steps, [r for rs in plan.reads for r in rs]
+        h, last = plan.h, plan.ticks - 1
+
+        def step(tick: int) -> None:
+            for write in writes:
+                write()
+            t = time_of(tick)
+            size = 1 * h if tick != last else time_of(tick + 1) - t
+            for do_step in steps:
+                do_step(t, size)
+            for read in reads:
+                read()
+        return step
+    parts = list(zip(plan.multiples, plan.writes, plan.steps, plan.reads))
+    after_step = plan.after_step
+
+    def step_multirate(tick: int) -> None:
+        stepping = [part for part in parts if tick % part[0] == 0]
+        for _, writes, _, _ in stepping:
+            for write in writes:
+                write()
+        t = time_of(tick)
+        for m, _, do_step, _ in stepping:
+            do_step(t, plan.size(m, tick))
+        for m, _, _, reads in parts:  # those whose step ends at the next tick: now visible
+            if (tick + 1) % m == 0 or (after_step and tick % m == 0):
+                for read in reads:
+                    read()
+    return step_multirate
 
 
-def gauss_seidel_step(coupling, system, tick: int, time_of) -> None:
-    for name in due(system, tick):
-        coupling.transfer(targets=(name,))
-        _step(coupling, system, name, tick, time_of)
-        if system.multiples[name] == 1 or system.scenario.output_visibility == "after_step":
-            coupling.refresh(name)  # its step ends at the next tick (or OSP semantics): pass it on now
-    for name in system.order:  # slower ones: visible at their own communication points
-        if system.multiples[name] > 1 and (tick + 1) % system.multiples[name] == 0:
-            coupling.refresh(name)
+def gauss_seidel(coupling, system, time_of):
+    """Gauss-Seidel: returns step(tick)."""
+    plan = _Plan(coupling, system, time_of)
+    parts = list(zip(plan.multiples, plan.writes, plan.steps, plan.reads))
+    after_step = plan.after_step
+
+    def step(tick: int) -> None:
+        t = time_of(tick)
+        for m, writes, do_step, reads in parts:
+            if m == 1 or tick % m == 0:
+                for write in writes:
+                    write()
+                do_step(t, plan.size(m, tick))
+                if m == 1 or after_step:  # its step ends at the next tick (or OSP semantics): pass it on now
+                    for read in reads:
+                        read()
+        for m, _, _, reads in parts:  # slower ones: visible at their own communication points
+            if m > 1 and (tick + 1) % m == 0:
+                for read in reads:
+                    read()
+    return step
 
 
-SCHEMES = {"jacobi": jacobi_step, "gauss_seidel": gauss_seidel_step}
+SCHEMES = {"jacobi": jacobi, "gauss_seidel": gauss_seidel}

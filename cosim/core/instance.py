@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import logging
 import shutil
-from ctypes import byref
+from ctypes import CFUNCTYPE, _CFuncPtr, byref, c_double, c_int, c_size_t, c_void_p, cast, sizeof
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Optional
 
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
@@ -33,11 +33,21 @@ from . import archive
 from .model_description import FmuInterface
 
 # the C types of the batched accessors (String goes through fmpy's own methods)
-_C_TYPE = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+C_TYPES = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean}
+_C_TYPE = C_TYPES
 _LEVEL = {0: logging.INFO, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR, 4: logging.CRITICAL}
 LOG = logging.getLogger("cosim.fmu")
 
 
+def _raw(function):
+    """An FMI function of fmpy's without its ctypes ``argtypes``, to be called with ctypes
+    arguments made once (the component as c_void_p, arrays, c_size_t counts): ctypes
+    then converts nothing per call. Measured (fmpy 0.3.32, CPython 3.11, this 2-core
+    machine): fmi2GetReal of one value 1.44 us through fmpy's function, 0.78 us so.
+    Something else in fmpy's table (a wrapper a test put there) is called as it is."""
+    if not isinstance(function, _CFuncPtr):
+        return function
+    return CFUNCTYPE(c_int)(cast(function, c_void_p).value)
 
 
 # fmpy's logger proxy (which formats the FMU's printf-style messages) has ONE
@@ -104,7 +114,8 @@ class Instance:
             shutil.rmtree(self.dir, ignore_errors=True)
             raise FmuCallError(name, "fmi2Instantiate", 0.0, 3, detail or str(error)) from None
         self.state = "instantiated"
-        self._do_step = self.slave._functions["fmi2DoStep"]  # the raw C function (no per-call wrapping)
+        self._component = c_void_p(self.slave.component)
+        self._do_step = _raw(self.slave._functions["fmi2DoStep"])
 
     # ------------------------------------------------------------------ calls
     def _call(self, call: str, function, *args, getter: bool = False):
@@ -129,7 +140,7 @@ class Instance:
         self.time = time
         if self.state != "stepping":
             self._usable("fmi2DoStep", getter=False)
-        status = self._do_step(self.slave.component, time, step, fmi2True)
+        status = self._do_step(self._component, c_double(time), c_double(step), fmi2True)
         if status > 1:
             self._failed("fmi2DoStep", status)
         self.time = time + step
@@ -160,42 +171,81 @@ class Instance:
         return self.reader(vtype, refs)()
 
     def reader(self, vtype: str, refs: list) -> Callable[[], list]:
-        """A getter for fixed value references, with its C arrays allocated once
-        (fmpy's getReal builds two arrays per call; fmi-pitfalls item 12)."""
+        """A getter for fixed value references returning a list, with its C arrays
+        allocated once (fmpy's getReal builds two arrays per call; fmi-pitfalls item 12)."""
         if vtype == "String":
             def read_strings():
                 values = self._call("fmi2GetString", self.slave.getString, list(refs), getter=True)
                 return [v.decode() if isinstance(v, bytes) else v for v in values]
             return read_strings
-        call, n = f"fmi2Get{vtype}", len(refs)
-        function, component = self.slave._functions[call], self.slave.component
-        vr, out = (fmi2ValueReference * n)(*refs), (_C_TYPE[vtype] * n)()
+        out = (_C_TYPE[vtype] * len(refs))()
+        fill = self.filler(vtype, refs, out)
 
         def read():
-            if self.state != "stepping":
-                self._usable(call, getter=True)
-            status = function(component, vr, n, out)
-            if status > 1:
-                self._failed(call, status)
+            fill()
             return out[:]
         return read
 
-    def writer(self, vtype: str, refs: list) -> Callable[[list], None]:
-        """A setter for fixed value references, with its C arrays allocated once."""
+    def filler(self, vtype: str, refs: list, store, offset: int = 0) -> Callable[[], None]:
+        """A getter for fixed value references that writes their values into ``store``
+        from ``offset`` on: a ctypes array of the type's C type, which fmi2Get* fills in
+        place (no copy), or a list for String."""
+        n = len(refs)
         if vtype == "String":
-            return lambda values: self._call("fmi2SetString", self.slave.setString, list(refs), list(values))
+            read_strings = self.reader(vtype, refs)
+
+            def fill_strings():
+                store[offset:offset + n] = read_strings()
+            return fill_strings
+        call, c_type = f"fmi2Get{vtype}", _C_TYPE[vtype]
+        if store._type_ is not c_type:
+            raise TypeError(f"{self.name}: {call} fills an array of {c_type.__name__}, not {store._type_.__name__}")
+        if offset < 0 or offset + n > len(store):
+            raise ValueError(f"{self.name}: {call} of {n} values does not fit at {offset} in {len(store)}")
+        function, component = _raw(self.slave._functions[call]), self._component
+        vr, count = (fmi2ValueReference * n)(*refs), c_size_t(n)
+        out = (c_type * n).from_buffer(store, offset * sizeof(c_type))  # a view into store
+
+        def fill():
+            if self.state != "stepping":
+                self._usable(call, getter=True)
+            status = function(component, vr, count, out)
+            if status > 1:
+                self._failed(call, status)
+        return fill
+
+    def writer(self, vtype: str, refs: list, gather: Optional[Callable] = None, store=None) -> Callable:
+        """A setter for fixed value references, with its C arrays allocated once: the
+        returned function takes the values, or, with ``gather``, takes nothing and sets
+        ``gather(store)`` (a sequence of the values, e.g. an ``operator.itemgetter`` over
+        the master's stored outputs)."""
+        if vtype == "String":
+            def write_strings(values=None):
+                values = gather(store) if gather is not None else values
+                self._call("fmi2SetString", self.slave.setString, list(refs), list(values))
+            return write_strings
         call, n = f"fmi2Set{vtype}", len(refs)
-        function, component = self.slave._functions[call], self.slave.component
-        vr, buffer = (fmi2ValueReference * n)(*refs), (_C_TYPE[vtype] * n)()
+        function, component = _raw(self.slave._functions[call]), self._component
+        vr, count, buffer = (fmi2ValueReference * n)(*refs), c_size_t(n), (_C_TYPE[vtype] * n)()
 
         def write(values):
             if self.state != "stepping":
                 self._usable(call, getter=False)
             buffer[:] = values
-            status = function(component, vr, n, buffer)
+            status = function(component, vr, count, buffer)
             if status > 1:
                 self._failed(call, status)
-        return write
+        if gather is None:
+            return write
+
+        def write_gathered():
+            if self.state != "stepping":
+                self._usable(call, getter=False)
+            buffer[:] = gather(store)
+            status = function(component, vr, count, buffer)
+            if status > 1:
+                self._failed(call, status)
+        return write_gathered
 
     def close(self):
         """Terminate and free as far as FMI allows; after fmi2Fatal nothing is called."""

@@ -13,6 +13,7 @@ that outputs at t0 (e.g. the autopilot's first order) see the initial state.
 from __future__ import annotations
 
 import math
+import operator
 import shutil
 import tempfile
 import time as wallclock
@@ -25,6 +26,7 @@ from . import pacing as pacing_mod
 from . import scenario as scenario_mod
 from . import system as system_mod
 from .columns import definitions_to_json
+from .instance import C_TYPES as _C_TYPE
 from .instance import Instance
 from .scenario import Scenario
 from .system import Endpoint, Setting
@@ -37,15 +39,30 @@ class Coupling:
     point: ``refresh`` reads them there, and transfers and logging use what was read.
     So a component with a longer step shows its outputs held between its own
     communication points, never the values it already computed for the end of a step
-    that has not been reached (the algorithms decide when to refresh)."""
+    that has not been reached (the algorithms decide when to refresh).
+
+    The visible values live in one C array per FMI type (a list for String), which each
+    component's batched fmi2Get* fills in place; a target's batched fmi2Set* takes its
+    values from there with one ``operator.itemgetter`` (converted and summed in Python
+    only where a connection has a unit conversion, a gain, an offset or several terms)."""
 
     def __init__(self, instances: dict, links: list, observed: dict):
         self.instances = instances
         self.links = links
         self.observed = observed  # component -> {type: [value references]} read at refresh
-        self.visible = {name: {} for name in instances}  # component -> {(type, vr): value}
-        # prepared once: each component's batched reads, and each target's batched writes
-        self._reads = {name: [(instance.reader(vtype, refs), [(vtype, r) for r in refs])
+        # where each observed value is kept: (component, type, value reference) -> index
+        # into self.stores[type]; each component's references of a type are contiguous
+        self._index: dict = {}
+        sizes: dict = {}
+        for name in instances:
+            for vtype, refs in observed.get(name, {}).items():
+                for ref in refs:
+                    self._index[(name, vtype, ref)] = sizes.get(vtype, 0)
+                    sizes[vtype] = sizes.get(vtype, 0) + 1
+        self.stores = {vtype: ([None] * n if vtype == "String" else (_C_TYPE[vtype] * n)())
+                       for vtype, n in sizes.items()}
+        self._reads = {name: [instance.filler(vtype, refs, self.stores[vtype],
+                                              self._index[(name, vtype, refs[0])])
                               for vtype, refs in observed.get(name, {}).items() if refs]
                        for name, instance in instances.items()}
         self._writes: dict = {name: [] for name in instances}
@@ -53,25 +70,24 @@ class Coupling:
         summed: dict = {}  # connection -> its terms, for the connections that add several outputs
         for link in links:
             target = link.target
-            term = (self.visible[link.source.component],
-                    (link.source.variable.type, link.source.variable.value_reference),
-                    None if link.convert.identity else link.convert)
+            term = (self._index[_key(link.source)], None if link.convert.identity else link.convert)
             if link.terms > 1:
                 if link.connection in summed:
                     summed[link.connection].append(term)
                     continue
                 summed[link.connection] = [term]
-                term = ({None: None}, None, _Sum(summed[link.connection]))  # the sum of its terms
+                term = (None, _Sum(summed[link.connection]))  # the sum of its terms
             sources, refs = grouped.setdefault((target.component, target.variable.type), ([], []))
             sources.append(term)
             refs.append(target.variable.value_reference)
         for (component, vtype), (sources, refs) in grouped.items():
-            self._writes[component].append((instances[component].writer(vtype, refs), sources))
+            store = self.stores[vtype]
+            self._writes[component].append(
+                self.instances[component].writer(vtype, refs, _gatherer(sources), store))
 
     def refresh(self, component: str) -> None:
-        seen = self.visible[component]
-        for read, keys in self._reads[component]:
-            seen.update(zip(keys, read()))
+        for read in self._reads[component]:
+            read()
 
     def refresh_all(self) -> None:
         for component in self.instances:
@@ -79,9 +95,16 @@ class Coupling:
 
     def transfer(self, targets) -> None:
         for component in targets:
-            for write, sources in self._writes[component]:
-                write([seen[key] if convert is None else convert(seen[key])
-                       for seen, key, convert in sources])
+            for write in self._writes[component]:
+                write()
+
+    def reads(self, component: str) -> list:
+        """The functions that refresh ``component`` (one per FMI type), to call in turn."""
+        return list(self._reads[component])
+
+    def writes(self, component: str) -> list:
+        """The functions that transfer ``component``'s inputs (one per FMI type)."""
+        return list(self._writes[component])
 
     def apply(self, settings: list) -> None:
         grouped: dict = {}
@@ -93,30 +116,68 @@ class Coupling:
             self.instances[component].set(vtype, refs, vals)
 
     def reader(self, endpoints: list):
-        """A function returning the visible values of ``endpoints`` (all observed)."""
-        keys = [(self.visible[e.component], (e.variable.type, e.variable.value_reference)) for e in endpoints]
-        return lambda: [seen[key] for seen, key in keys]
+        """A function returning the visible values of ``endpoints`` (all observed) as a list."""
+        by_type: dict = {}
+        for position, e in enumerate(endpoints):
+            by_type.setdefault(e.variable.type, []).append((position, self._index[_key(e)]))
+        if not by_type:
+            return lambda: []
+        if len(by_type) == 1:
+            (vtype, pairs), = by_type.items()
+            pick, store = _picker([i for _, i in pairs]), self.stores[vtype]
+            return lambda: list(pick(store))
+        groups = [(_picker([i for _, i in pairs]), self.stores[vtype]) for vtype, pairs in by_type.items()]
+        # the groups' values one after the other, then back into the endpoints' order
+        positions = [position for pairs in by_type.values() for position, _ in pairs]
+        order = _picker(sorted(range(len(positions)), key=positions.__getitem__))
+
+        def read():
+            values = []
+            for pick, store in groups:
+                values += pick(store)
+            return list(order(values))
+        return read
 
     def read(self, endpoints: list) -> list:
         """Visible values (live from the FMU for variables that are not observed)."""
         out = []
         for e in endpoints:
-            key = (e.variable.type, e.variable.value_reference)
-            seen = self.visible[e.component]
-            out.append(seen[key] if key in seen else
+            i = self._index.get(_key(e))
+            out.append(self.stores[e.variable.type][i] if i is not None else
                        self.instances[e.component].get(e.variable.type, [e.variable.value_reference])[0])
         return out
 
 
+def _key(endpoint: Endpoint) -> tuple:
+    return endpoint.component, endpoint.variable.type, endpoint.variable.value_reference
+
+
+def _picker(indices: list):
+    """store -> the values at ``indices`` as a sequence: a slice where they are
+    consecutive (one value included), else an ``operator.itemgetter``."""
+    if indices == list(range(indices[0], indices[0] + len(indices))):
+        return operator.itemgetter(slice(indices[0], indices[0] + len(indices)))
+    return operator.itemgetter(*indices)
+
+
+def _gatherer(sources: list):
+    """store -> a target's values: ``sources`` are (index, Conversion or None) or (None, _Sum)."""
+    if all(convert is None for _, convert in sources):
+        return _picker([i for i, _ in sources])
+    terms = [(i, convert) for i, convert in sources]
+    return lambda store: [store[i] if convert is None else convert(store[i]) if i is not None else convert(store)
+                          for i, convert in terms]
+
+
 class _Sum:
     """The value of a summing connection: the sum of its converted terms, in file order.
-    Called like a Conversion in ``Coupling.transfer`` (its argument is not used)."""
+    Called with the store of visible values."""
 
     def __init__(self, terms: list):
-        self.terms = terms  # (visible values, key, Conversion or None)
+        self.terms = terms  # (index into the store, Conversion or None)
 
-    def __call__(self, _unused) -> float:
-        return sum(seen[key] if convert is None else convert(seen[key]) for seen, key, convert in self.terms)
+    def __call__(self, store) -> float:
+        return sum(store[i] if convert is None else convert(store[i]) for i, convert in self.terms)
 
 
 def observed_variables(system) -> dict:
@@ -159,6 +220,8 @@ class Simulation:
         self._work = None
         self._started = None
         self._scheme = algorithms.SCHEMES[self.scenario.algorithm]
+        self._advance = None  # step(tick) of the scheme, made at initialization
+        self._ticks = self.system.ticks
         self._events = dict(self.system.events)
         self._armed = 0  # index of the next conditional event (they fire in sequence)
         self.fired: list = []  # (time, event index) of the conditional events that fired
@@ -193,6 +256,7 @@ class Simulation:
                 self.instances[name] = Instance(name, self.system.interfaces[name], self._work,
                                                 logging_on=self.logging_on)
             self.coupling = Coupling(self.instances, self.system.links, observed_variables(self.system))
+            self._advance = self._scheme(self.coupling, self.system, self.time_of)
             t0, t1 = self.scenario.start_time, self.scenario.stop_time
             for instance in self.instances.values():
                 instance.setup(t0, t1)
@@ -237,15 +301,18 @@ class Simulation:
 
     def step(self) -> None:
         """Advance one base step."""
-        if self.finished:
+        tick = self.tick
+        if tick >= self._ticks:
             raise SimulationError(f"{self.scenario.name}: already at the stop time")
         try:
-            if self.tick in self._events:
-                self.coupling.apply(self._events.pop(self.tick))
-            self._check_triggers()
-            self._scheme(self.coupling, self.system, self.tick, self.time_of)
-            self.tick += 1
-            self._record(final=self.finished)
+            if tick in self._events:
+                self.coupling.apply(self._events.pop(tick))
+            if self._armed < len(self.system.triggers):
+                self._check_triggers()
+            self._advance(tick)
+            self.tick = tick = tick + 1
+            if self._recorder is not None:
+                self._record(final=tick == self._ticks)
         except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
             raise self._as_simulation_error(error) from None
@@ -340,12 +407,12 @@ class Simulation:
             self._armed += 1
 
     def _record(self, final: bool) -> None:
-        if self._recorder is not None and self._recorder.wants(self.tick, final):
+        if final or self.tick % self._recorder.decimation == 0:
             values = self._logged()
             if self._conversions:
                 for i, convert in self._conversions:
                     values[i] = convert(values[i])
-            self._recorder.record(self.time, values)
+            self._recorder.record(self.time_of(self.tick), values)
 
     def _fail(self, error: BaseException) -> None:
         status = "interrupted" if isinstance(error, KeyboardInterrupt) else "failed"
