@@ -10,14 +10,24 @@ the floor does the same computation as the master (Jacobi, inputs from the outpu
 t_k, the ship's outputs refreshed after its inputs are set) and ends on the same
 heading to the last bit; ecos too, here. Both ratios are given with the CSV logging
 and without it (the floor then writes the same CSV columns: logging is not FMI cost).
+Each run is repeated (``--repeat``, round robin over the kinds so that a change in the
+machine's load touches all of them alike); the figures are the mean, the standard
+deviation and the least of the repeats, the ratios those of the means. ``--tree`` runs
+another checkout's master and models (e.g. the commit before a change, see
+benchmarks/before_after.py) with this script; ``--json`` writes every figure.
+
 A benchmark, not a test: figures depend on the machine. Usage:
-    python benchmarks/course_change.py [--stop 3000] [--fmus fmus]
+    python benchmarks/course_change.py [--stop 3000] [--fmus fmus] [--repeat 3] [--no-ecos]
+        [--only ours,floor,ours_quiet,floor_quiet,ecos] [--tree CHECKOUT] [--json FILE]
 """
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
 import platform
+import statistics
 import sys
 import tempfile
 import time
@@ -25,10 +35,12 @@ from datetime import date
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+if "--tree" in sys.argv[:-1]:  # the checkout whose cosim and models run (before any import of them)
+    ROOT = Path(sys.argv[sys.argv.index("--tree") + 1]).resolve()
 sys.path.insert(0, str(ROOT))
 
 
-def run_master(stop: float, fmus: Path, log: bool = True) -> tuple[float, float]:
+def run_master(stop: float, fmus: Path, log: bool = True) -> tuple[float, float, float]:
     from cosim.core import scenario, simulation
     sc = scenario.load(ROOT / "scenarios" / "course_change.toml")
     update = {"stop_time": stop}
@@ -54,7 +66,7 @@ LOGGED = [("ship", "heading"), ("ship", "heading_measured"), ("ship", "yaw_rate"
           ("autopilot", "rudder_order_integral_sq"), ("autopilot", "rudder_travel")]  # as the scenario logs
 
 
-def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, float]:
+def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, float, float]:
     """The same loop, Jacobi, with the pure models and no FMI; with ``log`` it writes
     the same CSV columns every step as the scenario does (logging is not FMI cost)."""
     import csv
@@ -99,7 +111,7 @@ def run_floor(stop: float, h: float = 0.1, log: bool = True) -> tuple[float, flo
     return wall, cpu, ship.heading
 
 
-def run_ecos(stop: float, fmus: Path, h: float = 0.1) -> tuple[float, float]:
+def run_ecos(stop: float, fmus: Path, h: float = 0.1) -> tuple[float, float, float]:
     import ecospy
     s = ecospy.EcosSimulationStructure()
     for name, fmu in (("disturbances", "Disturbances"), ("ship", "ShipPlant"), ("autopilot", "NfadAutopilot")):
@@ -127,41 +139,75 @@ def run_ecos(stop: float, fmus: Path, h: float = 0.1) -> tuple[float, float]:
     return wall, cpu, heading
 
 
+KINDS = {"ours": "ours (cosim + FMUs), 13 columns logged", "floor": "floor (pure models), same CSV",
+         "ours_quiet": "ours, no logging", "floor_quiet": "floor, no logging",
+         "ecos": "ecos (ecospy + FMUs), no logging"}
+
+
+def _stats(values: list) -> dict:
+    return {"mean": statistics.fmean(values), "sd": statistics.stdev(values) if len(values) > 1 else 0.0,
+            "min": min(values), "runs": values}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--stop", type=float, default=3000.0)
-    parser.add_argument("--fmus", type=Path, default=ROOT / "fmus")
-    parser.add_argument("--no-ecos", action="store_true", help="skip the ecos run")
+    parser.add_argument("--fmus", type=Path, default=None, help="default: fmus/ of the checkout")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each kind (default 3)")
+    parser.add_argument("--no-ecos", action="store_true", help="skip the ecos runs")
+    parser.add_argument("--only", default=",".join(KINDS), help="the kinds to run, comma separated")
+    parser.add_argument("--tree", type=Path, default=None, help="the checkout to run (default this one)")
+    parser.add_argument("--json", type=Path, default=None, help="write the figures there too")
     args = parser.parse_args(argv)
-    fmus = args.fmus.resolve()
-    print(f"course_change, {args.stop:g} s at 0.1 s; {platform.machine()}, Python "
-          f"{platform.python_version()}, {date.today()}")
+    fmus = (args.fmus or ROOT / "fmus").resolve()
+    kinds = [k for k in args.only.split(",") if k in KINDS and not (k == "ecos" and args.no_ecos)]
     n = round(args.stop / 0.1)
+    print(f"course_change, {args.stop:g} s at 0.1 s; {platform.machine()}, Python "
+          f"{platform.python_version()}, {date.today()}; {ROOT}; load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}; {args.repeat} runs of each")
     # warm-up, not timed: the process imports what the FMUs' Python needs (numpy, scipy,
     # skfuzzy) once, as the floor's imports happen before its timing starts; every timed
     # run of ours still extracts, instantiates and initializes its three FMUs
     run_master(10.0, fmus, log=False)
-    rows = []
-    runs = [("ours (cosim + FMUs), 13 columns logged", lambda: run_master(args.stop, fmus)),
-            ("floor (pure models), same CSV", lambda: run_floor(args.stop)),
-            ("ours, no logging", lambda: run_master(args.stop, fmus, log=False)),
-            ("floor, no logging", lambda: run_floor(args.stop, log=False))]
-    if not args.no_ecos:
-        runs.append(("ecos (ecospy + FMUs), no logging", lambda: run_ecos(args.stop, fmus)))
-    for label, run in runs:
-        wall, cpu, heading = run()
-        rows.append((wall, cpu))
-        print(f"  {label:40s} {wall:7.2f} s wall ({wall / n * 1e6:5.0f} us/step), {cpu:7.2f} s CPU "
-              f"({cpu / n * 1e6:5.0f} us/step)  heading {math.degrees(heading):.6f} deg")
-    # CPU time of this process: on a shared machine the wall time also counts the time
-    # other processes held the cores; both are printed, the ratios of each
-    for i, kind in enumerate(("wall", "CPU")):
-        ours, floor, ours_quiet, floor_quiet = (r[i] for r in rows[:4])
-        text = (f"  {kind:4s}: ours/floor = {ours / floor:.2f} with logging, {ours_quiet / floor_quiet:.2f} "
-                f"without (target <= 1.5)")
-        if len(rows) > 4:
-            text += f"; ours/ecos = {ours_quiet / rows[4][i]:.2f} (both without logging; target <= 1.0)"
-        print(text)
+    runs = {"ours": lambda: run_master(args.stop, fmus), "floor": lambda: run_floor(args.stop),
+            "ours_quiet": lambda: run_master(args.stop, fmus, log=False),
+            "floor_quiet": lambda: run_floor(args.stop, log=False), "ecos": lambda: run_ecos(args.stop, fmus)}
+    measured: dict = {k: {"wall": [], "cpu": [], "heading_deg": []} for k in kinds}
+    for _ in range(args.repeat):
+        for kind in kinds:
+            wall, cpu, heading = runs[kind]()
+            measured[kind]["wall"].append(wall / n * 1e6)
+            measured[kind]["cpu"].append(cpu / n * 1e6)
+            measured[kind]["heading_deg"].append(math.degrees(heading))
+    figures: dict = {"stop": args.stop, "steps": n, "tree": str(ROOT), "date": str(date.today()),
+                     "machine": platform.machine(), "python": platform.python_version(),
+                     "load_average": os.getloadavg(), "repeat": args.repeat, "us_per_step": {}}
+    print("  us per step: mean +- sd [least] of the runs, wall time and CPU time of this process")
+    for kind in kinds:
+        wall, cpu = _stats(measured[kind]["wall"]), _stats(measured[kind]["cpu"])
+        headings = sorted(set(measured[kind]["heading_deg"]))
+        figures["us_per_step"][kind] = {"wall": wall, "cpu": cpu, "heading_deg": headings}
+        print(f"  {KINDS[kind]:40s} wall {wall['mean']:6.1f} +- {wall['sd']:5.1f} [{wall['min']:6.1f}]   "
+              f"CPU {cpu['mean']:6.1f} +- {cpu['sd']:5.1f} [{cpu['min']:6.1f}]   heading "
+              + ", ".join(f"{h:.6f}" for h in headings) + " deg")
+    # on a shared machine the wall time also counts the time other processes held the
+    # cores; both are printed, the ratios of each (of the means)
+    ratios: dict = {}
+    for clock in ("wall", "cpu"):
+        mean = {k: figures["us_per_step"][k][clock]["mean"] for k in kinds}
+        r = ratios[clock] = {}
+        if "ours" in mean and "floor" in mean:
+            r["ours/floor logged"] = mean["ours"] / mean["floor"]
+        if "ours_quiet" in mean and "floor_quiet" in mean:
+            r["ours/floor not logged"] = mean["ours_quiet"] / mean["floor_quiet"]
+        if "ours_quiet" in mean and "ecos" in mean:
+            r["ours/ecos not logged"] = mean["ours_quiet"] / mean["ecos"]
+        if r:
+            print(f"  {clock:4s}: " + "; ".join(f"{name} = {value:.2f}" for name, value in r.items())
+                  + " (targets: ours/floor <= 1.5, ours/ecos <= 1.0)")
+    figures["ratios"] = ratios
+    if args.json is not None:
+        args.json.write_text(json.dumps(figures, indent=1) + "\n")
     return 0
 
 

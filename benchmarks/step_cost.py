@@ -30,6 +30,8 @@ from datetime import date
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+if "--tree" in sys.argv[:-1]:  # the checkout whose cosim runs (before any import of it)
+    ROOT = Path(sys.argv[sys.argv.index("--tree") + 1]).resolve()
 sys.path.insert(0, str(ROOT))
 
 TOTALS: dict = defaultdict(float)
@@ -54,7 +56,27 @@ def _timed(part: str, function, nested: bool = False):
             COUNTS[part] += 1
             if nested:
                 _depth[0] -= 1
+    wrapper.__wrapped__ = function
     return wrapper
+
+
+def _no_model_run(sc, fmus: Path, log: bool) -> float:
+    """us per step of the master and the FMI path with every model a no-op (NO_MODEL),
+    the CPU time of this thread, least of 3 runs."""
+    from cosim.core import simulation
+    if not log:
+        sc = sc.model_copy(update={"logging": sc.logging.model_copy(update={
+            "variables": ["ship.heading"], "decimation": sc.ticks}), "metrics": {}})
+    best = math.inf
+    for _ in range(3):
+        with tempfile.TemporaryDirectory() as out:
+            sim = simulation.Simulation(sc, fmus=fmus, out=out)
+            sim.initialize()
+            exec(NO_MODEL, {})
+            start = time.thread_time()
+            sim.run()
+            best = min(best, (time.thread_time() - start) / sc.ticks)
+    return best * 1e6
 
 
 def _wrap_models() -> list[str]:
@@ -174,6 +196,52 @@ def per_call_fmpy(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
     return out
 
 
+def per_call_c_fmu(fmus: Path, n: int, repeats: int) -> dict:
+    """The same raw fmpy calls into a C FMU (tests/thirdparty LinearNomotoShip, its
+    compute a few multiplications): what fmpy's ctypes call itself costs any FMU."""
+    import ctypes
+    import shutil
+
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+    path = fmus / "thirdparty" / "LinearNomotoShip.fmu"
+    if not path.is_file():
+        return {}
+    md = fmpy.read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    where = Path(tempfile.mkdtemp(prefix="step_cost_c_"))
+    fmpy.extract(str(path), str(where))
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=str(where), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName="c_calls")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    c, f = slave.component, slave._functions
+    one_r = (ctypes.c_double * 1)()
+    get_vr, set_vr = (ctypes.c_uint * 1)(vr["psi_deg"]), (ctypes.c_uint * 1)(vr["delta_cmd_deg"])
+    t = [0.0]
+
+    def step():
+        t[0] += 0.1
+        return f["fmi2DoStep"](c, t[0] - 0.1, 0.1, 1)
+    calls = {"fmi2GetReal": lambda: f["fmi2GetReal"](c, get_vr, 1, one_r),
+             "fmi2SetReal": lambda: f["fmi2SetReal"](c, set_vr, 1, one_r), "fmi2DoStep": step}
+    out = {}
+    for name, call in calls.items():
+        best = math.inf
+        for _ in range(repeats):
+            start = time.thread_time()
+            for _ in range(n):
+                call()
+            best = min(best, (time.thread_time() - start) / n)
+        out[name] = best * 1e9
+    slave.terminate()
+    slave.freeInstance()
+    shutil.rmtree(where, ignore_errors=True)
+    return out
+
+
 def per_call_chost(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
     """ns per call (least batch mean) in benchmarks/chost_calls.c, a plain C host."""
     import os
@@ -228,6 +296,11 @@ def per_call_report(fmus: Path, n: int = 2000, repeats: int = 15) -> None:
         fast, slow = measure(fmus, True, n, repeats), measure(fmus, False, n, repeats)
         print("    " + host + ": " + "; ".join(f"{name} {fast[name] / 1e3:.2f} | {slow[name] / 1e3:.2f} us"
                                               for name in fast))
+    reference = per_call_c_fmu(fmus, n, repeats)
+    if reference:
+        print("    for reference, fmpy (ctypes) into a C FMU (thirdparty LinearNomotoShip): "
+              + "; ".join(f"{name} {value / 1e3:.2f} us" for name, value in reference.items())
+              + ": fmpy's own cost per call, which no FMU can go below")
 
 
 def main(argv=None) -> int:
@@ -235,10 +308,20 @@ def main(argv=None) -> int:
     parser.add_argument("--stop", type=float, default=1000.0)
     parser.add_argument("--fmus", type=Path, default=ROOT / "fmus")
     parser.add_argument("--no-calls", action="store_true", help="skip the per-call costs per host")
+    parser.add_argument("--overhead-only", action="store_true",
+                        help="only the master and the FMI path with the models made no-ops")
+    parser.add_argument("--tree", type=Path, default=None,
+                        help="the checkout whose master runs (default this one; with --overhead-only)")
     args = parser.parse_args(argv)
     from cosim.core import instance, scenario, simulation
 
     sc = scenario.load(ROOT / "scenarios" / "course_change.toml").model_copy(update={"stop_time": args.stop})
+    if args.overhead_only:
+        overhead = {log: _no_model_run(sc, args.fmus.resolve(), log) for log in (True, False)}
+        print(f"course_change, {args.stop:g} s at 0.1 s; {ROOT}; the master and the FMI path alone (every "
+              f"model's advance and refresh_outputs a no-op), CPU time, least of 3 runs: "
+              f"{overhead[True]:.1f} us/step with the 13 columns logged, {overhead[False]:.1f} us/step without")
+        return 0
     with tempfile.TemporaryDirectory() as out:
         sim = simulation.Simulation(sc, fmus=args.fmus.resolve(), out=out)
         sim.initialize()
@@ -247,11 +330,15 @@ def main(argv=None) -> int:
         if not models:
             print("error: no model classes found to time (are these our FMUs?)", file=sys.stderr)
             return 2
+        # the FMI calls the step plan makes: the coupling's read and write functions and
+        # every doStep, wrapped, then the plan made again with them
+        coupling = sim.coupling
+        for table in (coupling._reads, coupling._writes):
+            for name in table:
+                table[name] = [_timed("fmi calls", f) for f in table[name]]
         inst = instance.Instance
         inst.do_step = _timed("fmi calls", inst.do_step)
-        coupling = sim.coupling
-        coupling.refresh = _timed("fmi calls", coupling.refresh)
-        coupling.transfer = _timed("fmi calls", coupling.transfer)
+        sim._advance = sim._scheme(coupling, sim.system, sim.time_of)
         sim._record = _timed("logging", sim._record)
         start = time.thread_time()
         sim.run()
@@ -272,9 +359,14 @@ def main(argv=None) -> int:
     # observed in, one batched set per type it receives
     calls = sum(1 + len(coupling._reads[c]) + len(coupling._writes[c]) for c in sim.instances)
     print(f"  FMI calls per step (doStep, batched fmi2Get*/fmi2Set*): {calls}; "
-          f"{fmi / steps / calls * 1e6:.1f} us each on average without the model")
+          f"{fmi / steps / calls * 1e6:.1f} us each on average without the model (the timers add some)")
     print(f"  least cost of one FMI call into a pythonfmu FMU (fmi2GetReal of one value, raw C "
           f"call): {round_trip * 1e6:.1f} us")
+    inst.do_step = vars(inst)["do_step"].__wrapped__
+    overhead = {log: _no_model_run(sc, args.fmus.resolve(), log) for log in (True, False)}
+    print(f"  the master and the FMI path alone (every model's advance and refresh_outputs a no-op, no "
+          f"timers), least of 3 runs: {overhead[True]:.1f} us/step with the 13 columns logged, "
+          f"{overhead[False]:.1f} us/step without")
     if not args.no_calls:
         per_call_report(args.fmus.resolve())
     return 0

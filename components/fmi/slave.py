@@ -107,6 +107,7 @@ class _SlaveMethods:
         self._phase = states.INSTANTIATED  # FMI 2.0 4.2.4, see states.py
         self._start_time = 0.0
         self._stop_time = None  # defined by fmi2SetupExperiment, else None
+        self._stop_limit = states.stop_limit(None)  # a step may end up to there
         self._initial_outputs = False
         self._warned = set()
         self._inputs_changed = False
@@ -213,6 +214,7 @@ class _SlaveMethods:
             return
         self._start_time = float(start_time)
         self._stop_time = None if stop_time is None else float(stop_time)
+        self._stop_limit = states.stop_limit(self._stop_time)
         self._initial_outputs = False
 
     def enter_initialization_mode(self):
@@ -259,7 +261,7 @@ class _SlaveMethods:
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: communication step "
                            f"{step_size!r} at t = {current_time!r} must be finite and > 0; nothing changed")
             return True
-        if states.past_stop_time(current_time + step_size, self._stop_time):
+        if current_time + step_size > self._stop_limit:  # states.past_stop_time
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: the step from t = {current_time!r} s "
                            f"by {step_size!r} s ends past the stopTime {self._stop_time!r} s given to "
                            f"fmi2SetupExperiment (FMI 2.0 section 2.1.6); nothing changed")
@@ -415,6 +417,7 @@ class _SlaveMethods:
             self._phase = state["phase"]
             self._start_time = state["start_time"]
             self._stop_time = state["stop_time"]
+            self._stop_limit = states.stop_limit(self._stop_time)
             self._initial_outputs = state["initial_outputs"]
             self._checked_step = None
         self._guarded("fmi2SetFMUstate", restore)

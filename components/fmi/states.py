@@ -27,6 +27,8 @@ stepInProgress and stepCanceled need an asynchronous fmi2DoStep; ours is synchro
 """
 from __future__ import annotations
 
+import math
+
 INSTANTIATED = "instantiated"
 INITIALIZATION = "initializationMode"
 STEP_COMPLETE = "stepComplete"
@@ -85,5 +87,12 @@ def refusal(call: str, state: str):
     return (f"{call} is not allowed in state {state} (FMI 2.0 section 4.2.4; allowed in: {where})")
 
 
+def stop_limit(stop_time) -> float:
+    """The latest end of a step that does not go past ``stop_time`` (None: no limit)."""
+    if stop_time is None:
+        return math.inf
+    return stop_time + STOP_TIME_SLACK * max(1.0, abs(stop_time))
+
+
 def past_stop_time(end: float, stop_time) -> bool:
-    return stop_time is not None and end > stop_time + STOP_TIME_SLACK * max(1.0, abs(stop_time))
+    return end > stop_limit(stop_time)

@@ -131,3 +131,132 @@ def test_the_fast_path_serves_the_new_slave_after_fmi2Reset(built_fmus):
         ship.slave.doStep(k * 0.1, 0.1)
     assert ship.get("heading") == moved
     ship.close()
+
+
+# ------------------------------------------------------------------ the glue's side, in Python
+class RangedModel:
+    """Inputs with and without a declared range, an Integer input, a tunable parameter
+    that the step warning depends on."""
+    VARIABLES = [
+        dict(name="limit", kind="parameter", unit="s", start=2.0, description="longest quiet step"),
+        dict(name="u", kind="input", unit="rad", start=0.0, min=-1.0, max=1.0, description="ranged input"),
+        dict(name="v", kind="input", unit="rad", start=0.0, description="free input"),
+        dict(name="n", kind="input", type="integer", start=0, min=0, max=10, description="ranged count"),
+        dict(name="y", kind="output", unit="rad", start=0.0, description="u + v + n"),
+    ]
+
+    def __init__(self):
+        self.limit, self.u, self.v, self.n, self.y = 2.0, 0.0, 0.0, 0, 0.0
+        self.refreshed = 0
+
+    def validate(self):
+        pass
+
+    def initialize(self, t0):
+        self.y = self.u + self.v + self.n
+
+    def advance(self, t, h):
+        self.y = self.u + self.v + self.n
+
+    def refresh_outputs(self):
+        self.refreshed += 1
+        self.y = self.u + self.v + self.n
+
+    def step_warning(self, h):
+        return f"step {h:g} s is longer than {self.limit:g} s" if h > self.limit else None
+
+    def get_state(self):
+        return {}
+
+    def set_state(self, state):
+        pass
+
+
+def _ranged_slave(name, stop=100.0):
+    from pythonfmu import Fmi2Slave
+
+    from components.fmi import slave as glue
+
+    class RangedSlave(Fmi2Slave):
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            glue.attach(self, RangedModel)
+
+        def do_step(self, current_time, step_size):
+            return glue.do_step(self, current_time, step_size)
+    glue.install(RangedSlave)
+    s = RangedSlave(instance_name=name)
+    s.setup_experiment(0.0, stop)
+    s.enter_initialization_mode()
+    s.exit_initialization_mode()
+    return s
+
+
+def _vr(slave, name):
+    return next(v.value_reference for v in slave.vars.values() if v.name == name)
+
+
+def _said(slave):
+    said = [(int(m.status), m.msg) for m in slave.log_queue]
+    slave.log_queue.clear()
+    return said
+
+
+@pytest.mark.parametrize("values", [(0.5, 2.0), (math.nan, 2.0), (1.5, -3.0), (-1.0, math.inf),
+                                    (1e308, 1e308), (0.25, -0.25)])
+def test_the_fast_input_writer_sets_and_refuses_exactly_what_the_glues_own_path_does(values):
+    from components.fmi import fast
+    quick, glue_path = _ranged_slave("ranged"), _ranged_slave("ranged")
+    refs = (_vr(quick, "u"), _vr(quick, "v"))
+    write = fast.Port(quick).writer("real", refs)
+    assert write.__name__ == "write_inputs"  # the one-pass writer serves inputs
+    assert write(values) is True
+    glue_path.set_real(list(refs), list(values))
+    for name in ("u", "v", "y", "refreshed"):
+        assert getattr(quick.model, name) == getattr(glue_path.model, name), name
+    assert _said(quick) == _said(glue_path)
+
+
+@pytest.mark.parametrize("values", [(3,), (11,), (-1,), (0,)])
+def test_the_fast_input_writer_checks_an_integer_inputs_declared_range_as_the_glue_does(values):
+    from components.fmi import fast
+    quick, glue_path = _ranged_slave("count"), _ranged_slave("count")
+    refs = (_vr(quick, "n"),)
+    assert fast.Port(quick).writer("integer", refs)(values) is True
+    glue_path.set_integer(list(refs), list(values))
+    assert quick.model.n == glue_path.model.n and quick.model.y == glue_path.model.y
+    assert _said(quick) == _said(glue_path)
+    assert (quick.model.n == values[0]) == (0 <= values[0] <= 10)
+
+
+def test_the_fast_input_writer_changes_nothing_outside_step_complete_and_leaves_it_to_the_glue():
+    from components.fmi import fast
+    s = _ranged_slave("terminated")
+    write = fast.Port(s).writer("real", (_vr(s, "u"),))
+    s.terminate()
+    assert write((0.5,)) is False and s.model.u == 0.0
+
+
+def test_the_step_warning_is_asked_again_when_the_step_size_or_a_parameter_changes():
+    s = _ranged_slave("warned")
+    t = 0.0
+    for h in (1.0, 1.0, 3.0, 3.0, 1.0):  # limit 2 s: only the 3 s step is long
+        assert s.do_step(t, h)
+        t += h
+    warnings = [m for status, m in _said(s) if status == 1]
+    assert warnings == ["warned: step 3 s is longer than 2 s"]
+    s.set_real([_vr(s, "limit")], [0.5])  # the 1 s step is long now
+    assert s.do_step(t, 1.0) and s.do_step(t + 1.0, 1.0)
+    warnings = [m for status, m in _said(s) if status == 1]
+    assert warnings == ["warned: step 1 s is longer than 0.5 s"]
+
+
+def test_a_restored_fmu_state_brings_back_its_stop_time_for_the_steps_that_follow():
+    short, other = _ranged_slave("short", stop=0.5), _ranged_slave("long")
+    state = short._get_fmu_state()
+    assert other.do_step(0.0, 1.0) and _said(other) == []  # stopTime 100 s
+    other._set_fmu_state(state)
+    assert other.do_step(0.0, 0.4) and _said(other) == []
+    other.do_step(0.4, 0.2)
+    assert any(status == 3 and "past the stopTime 0.5 s" in m for status, m in _said(other))
+    assert other.model.y == 0.0
