@@ -311,7 +311,7 @@ class Simulation:
                 self._check_triggers()
             self._advance(tick)
             self.tick = tick = tick + 1
-            if self._recorder is not None:
+            if self._recorder is not None and (tick % self._recorder.decimation == 0 or tick == self._ticks):
                 self._record(final=tick == self._ticks)
         except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
