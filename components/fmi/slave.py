@@ -48,6 +48,7 @@ _CAST = {"real": float, "integer": int, "string": str, "boolean": bool}
 
 
 _INVALID = "invalid serialized FMU state"
+_STEP_COMPLETE, _INF = states.STEP_COMPLETE, math.inf  # looked up on every fmi2DoStep
 
 
 _STATE_KEYS = ("values", "model", "phase", "start_time", "stop_time", "initial_outputs")
@@ -255,9 +256,9 @@ class _SlaveMethods:
         # (fmi2Reset included) whenever do_step returns False (measured: a discarded step,
         # then fmi2Reset and a successful step, still reads true). A step that was
         # attempted and failed returns False (fmi2Discard without the shim).
-        if self._phase != states.STEP_COMPLETE and not self._allowed("fmi2DoStep"):
+        if self._phase != _STEP_COMPLETE and not self._allowed("fmi2DoStep"):
             return True
-        if not (0.0 < step_size < math.inf and -math.inf < current_time < math.inf):
+        if not (0.0 < step_size < _INF and -_INF < current_time < _INF):
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: communication step "
                            f"{step_size!r} at t = {current_time!r} must be finite and > 0; nothing changed")
             return True
@@ -267,9 +268,10 @@ class _SlaveMethods:
                            f"fmi2SetupExperiment (FMI 2.0 section 2.1.6); nothing changed")
             return True
 
-        if self.model.fault_time >= 0.0 and fault.due(self.model, current_time):
-            result = fault.strike(self.model, self.instance_name, current_time, self.log_error)
-            self._phase = states.ERROR if self.model.fault_kind == "error" else states.STEP_FAILED
+        model = self.model
+        if model.fault_time >= 0.0 and fault.due(model, current_time):
+            result = fault.strike(model, self.instance_name, current_time, self.log_error)
+            self._phase = states.ERROR if model.fault_kind == "error" else states.STEP_FAILED
             return result
         try:
             check = self._step_warning
@@ -279,7 +281,7 @@ class _SlaveMethods:
                     self._warned.add(warning)
                     self.log_warning(f"{self.instance_name}: {warning}")
                 self._checked_step = step_size
-            self.model.advance(current_time, step_size)
+            model.advance(current_time, step_size)
             return True
         except ParameterError as error:
             self._phase = states.ERROR

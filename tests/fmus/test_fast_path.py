@@ -133,6 +133,22 @@ def test_the_fast_path_serves_the_new_slave_after_fmi2Reset(built_fmus):
     ship.close()
 
 
+@pytest.mark.parametrize("no_fast_path", ["", "1"])
+def test_a_batch_of_inputs_with_one_refused_value_is_fmi2Error_and_the_other_values_are_applied(
+        built_fmus, logs, monkeypatch, no_fast_path):
+    monkeypatch.setenv("NFAD_FMU_NO_FAST_PATH", no_fast_path)
+    ship = _ship(built_fmus, "batch")
+    ship.slave.doStep(0.0, 0.1)
+    refs = [ship.vars[n].valueReference for n in ("rudder_order", "disturbance_rudder", "heading_disturbance")]
+    ship.slave.setReal(refs, [0.05, 0.01, 0.02])
+    assert host.status_of(ship.slave.setReal, refs, [0.1, math.inf, 0.03]) == 3
+    assert ship.get_many(["rudder_order", "disturbance_rudder", "heading_disturbance"]) == [0.1, 0.01, 0.03]
+    assert ship.get("heading_measured") == ship.get("heading") + 0.03  # the outputs follow the inputs set
+    assert [m for _, status, m in logs if status == 3] == ["batch: refused disturbance_rudder = inf: "
+                                                           "must be a finite number"]
+    ship.close()
+
+
 # ------------------------------------------------------------------ the glue's side, in Python
 class RangedModel:
     """Inputs with and without a declared range, an Integer input, a tunable parameter
