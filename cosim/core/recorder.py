@@ -14,11 +14,10 @@ import numpy as np
 
 
 class CsvRecorder:
-    """Rows are written to disk every ``flush_every`` rows or ``flush_seconds`` of wall
+    """Rows are flushed to disk every ``flush_every`` rows or ``flush_seconds`` of wall
     time, whichever comes first, and at close: a failed run (closed by the master)
     loses nothing; a killed process (SIGKILL, an FMU that aborts it) at most the rows of
-    the last ``flush_seconds``. Until then they wait in a list and go to the csv writer
-    in one ``writerows`` (the same bytes as a ``writerow`` each, with less per row)."""
+    the last ``flush_seconds``."""
 
     def __init__(self, path: Path, columns: list[str], decimation: int = 1, flush_every: int = 200,
                  flush_seconds: float = 0.5):
@@ -28,7 +27,7 @@ class CsvRecorder:
         self._file = self.path.open("w", newline="")
         self._writer = csv.writer(self._file)
         self._writer.writerow(["time"] + columns)
-        self._pending: list = []
+        self._pending = 0
         self._flush_every = flush_every
         self._flush_seconds = flush_seconds
         self._flushed_at = wallclock.monotonic()
@@ -37,27 +36,20 @@ class CsvRecorder:
     def wants(self, tick: int, final: bool) -> bool:
         return final or tick % self.decimation == 0
 
-    def record(self, time: float, values) -> None:
+    def record(self, time: float, values: list) -> None:
         # csv writes a float as str(), which is repr(): the shortest text that reads back
         # to the same double
-        pending = self._pending
-        pending.append((float(time), *values))
+        self._writer.writerow([float(time), *values])
         self.rows += 1
-        if len(pending) >= self._flush_every or wallclock.monotonic() - self._flushed_at > self._flush_seconds:
-            self.flush()
-
-    def flush(self) -> None:
-        """Write the rows waiting and flush the file."""
-        if self._file.closed:
-            return
-        self._writer.writerows(self._pending)
-        self._pending.clear()
-        self._file.flush()
-        self._flushed_at = wallclock.monotonic()
+        self._pending += 1
+        if self._pending >= self._flush_every or wallclock.monotonic() - self._flushed_at > self._flush_seconds:
+            self._file.flush()
+            self._pending = 0
+            self._flushed_at = wallclock.monotonic()
 
     def close(self) -> None:
         if not self._file.closed:
-            self.flush()
+            self._file.flush()
             self._file.close()
 
 
