@@ -48,6 +48,7 @@ _CAST = {"real": float, "integer": int, "string": str, "boolean": bool}
 
 
 _INVALID = "invalid serialized FMU state"
+_STEP_COMPLETE, _INF = states.STEP_COMPLETE, math.inf  # looked up on every fmi2DoStep
 
 
 _STATE_KEYS = ("values", "model", "phase", "start_time", "stop_time", "initial_outputs")
@@ -107,10 +108,14 @@ class _SlaveMethods:
         self._phase = states.INSTANTIATED  # FMI 2.0 4.2.4, see states.py
         self._start_time = 0.0
         self._stop_time = None  # defined by fmi2SetupExperiment, else None
+        self._stop_limit = states.stop_limit(None)  # a step may end up to there
         self._initial_outputs = False
         self._warned = set()
         self._inputs_changed = False
+        # the model's step_warning(h) depends on h and the parameters only: asked again
+        # when the step size differs from the last one asked or a parameter was set
         self._step_warning = getattr(self.model, "step_warning", None)
+        self._checked_step = None
         for spec in self.specs:
             self.register_variable(self._variable(spec))
         # value reference -> spec, per FMI type: the get/set paths below look names up
@@ -146,6 +151,7 @@ class _SlaveMethods:
                 return
             previous = getattr(self.model, spec.name)
             setattr(self.model, spec.name, value)
+            self._checked_step = None  # the step warning may change with a parameter
             error = self._validation_error()
             if error is not None and (error.name == spec.name or self._phase == states.STEP_COMPLETE):
                 setattr(self.model, spec.name, previous)
@@ -182,12 +188,17 @@ class _SlaveMethods:
         """Run ``action``; log any exception with its traceback instead of raising."""
         try:
             return action()
-        except ParameterError as error:
-            self.log_error(f"{self.instance_name}: {what}: {error}")
-        except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
-            self._phase = states.ERROR if self._phase == states.STEP_COMPLETE else self._phase
-            self.log_error(f"{self.instance_name}: {what} failed:\n{traceback.format_exc()}")
+        except Exception as error:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            self._log_failure(what, error)
         return failure
+
+    def _log_failure(self, what: str, error: Exception) -> None:
+        """What ``_guarded`` does with an exception (call it inside the ``except``)."""
+        if isinstance(error, ParameterError):
+            self.log_error(f"{self.instance_name}: {what}: {error}")
+            return
+        self._phase = states.ERROR if self._phase == states.STEP_COMPLETE else self._phase
+        self.log_error(f"{self.instance_name}: {what} failed:\n{traceback.format_exc()}")
 
     # ------------------------------------------------------------------ FMI calls
     def _allowed(self, call: str) -> bool:
@@ -204,6 +215,7 @@ class _SlaveMethods:
             return
         self._start_time = float(start_time)
         self._stop_time = None if stop_time is None else float(stop_time)
+        self._stop_limit = states.stop_limit(self._stop_time)
         self._initial_outputs = False
 
     def enter_initialization_mode(self):
@@ -244,29 +256,32 @@ class _SlaveMethods:
         # (fmi2Reset included) whenever do_step returns False (measured: a discarded step,
         # then fmi2Reset and a successful step, still reads true). A step that was
         # attempted and failed returns False (fmi2Discard without the shim).
-        if not self._allowed("fmi2DoStep"):
+        if self._phase != _STEP_COMPLETE and not self._allowed("fmi2DoStep"):
             return True
-        if not (step_size > 0.0 and math.isfinite(step_size) and math.isfinite(current_time)):
+        if not (0.0 < step_size < _INF and -_INF < current_time < _INF):
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: communication step "
                            f"{step_size!r} at t = {current_time!r} must be finite and > 0; nothing changed")
             return True
-        if states.past_stop_time(current_time + step_size, self._stop_time):
+        if current_time + step_size > self._stop_limit:  # states.past_stop_time
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: the step from t = {current_time!r} s "
                            f"by {step_size!r} s ends past the stopTime {self._stop_time!r} s given to "
                            f"fmi2SetupExperiment (FMI 2.0 section 2.1.6); nothing changed")
             return True
 
-        if self.model.fault_time >= 0.0 and fault.due(self.model, current_time):
-            result = fault.strike(self.model, self.instance_name, current_time, self.log_error)
-            self._phase = states.ERROR if self.model.fault_kind == "error" else states.STEP_FAILED
+        model = self.model
+        if model.fault_time >= 0.0 and fault.due(model, current_time):
+            result = fault.strike(model, self.instance_name, current_time, self.log_error)
+            self._phase = states.ERROR if model.fault_kind == "error" else states.STEP_FAILED
             return result
         try:
             check = self._step_warning
-            warning = check(step_size) if check is not None else None
-            if warning and warning not in self._warned:  # once per instance and message
-                self._warned.add(warning)
-                self.log_warning(f"{self.instance_name}: {warning}")
-            self.model.advance(current_time, step_size)
+            if check is not None and step_size != self._checked_step:
+                warning = check(step_size)
+                if warning and warning not in self._warned:  # once per instance and message
+                    self._warned.add(warning)
+                    self.log_warning(f"{self.instance_name}: {warning}")
+                self._checked_step = step_size
+            model.advance(current_time, step_size)
             return True
         except ParameterError as error:
             self._phase = states.ERROR
@@ -342,8 +357,14 @@ class _SlaveMethods:
                            f"{traceback.format_exc()}")
 
     def _after_put(self, kind) -> None:
-        if self._inputs_changed and self._phase == states.STEP_COMPLETE and hasattr(self.model, "refresh_outputs"):
-            self._guarded("refresh outputs after set" + kind.capitalize(), self.model.refresh_outputs)
+        if not self._inputs_changed:
+            return
+        refresh = getattr(self.model, "refresh_outputs", None) if self._phase == states.STEP_COMPLETE else None
+        if refresh is not None:
+            try:
+                refresh()
+            except Exception as error:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+                self._log_failure("refresh outputs after set" + kind.capitalize(), error)
         self._inputs_changed = False
 
     def set_real(self, vrs, values):
@@ -398,7 +419,9 @@ class _SlaveMethods:
             self._phase = state["phase"]
             self._start_time = state["start_time"]
             self._stop_time = state["stop_time"]
+            self._stop_limit = states.stop_limit(self._stop_time)
             self._initial_outputs = state["initial_outputs"]
+            self._checked_step = None
         self._guarded("fmi2SetFMUstate", restore)
 
     @staticmethod
