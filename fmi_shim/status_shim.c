@@ -44,6 +44,7 @@
 #pragma GCC diagnostic ignored "-Wformat-truncation"
 #define SHIM_UNUSED __attribute__((unused))
 #include <ctype.h>
+#include <errno.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -503,8 +504,53 @@ static int version_minor(const char *v)
  * interpreter is already initialized, PyState leaves it alone.  This
  * interpreter is never finalized: the process ends it.  Signal handlers are
  * not installed (Py_InitializeEx(0)): the host keeps its own. */
-static int ensure_initialized(void *lib, const char *program, const char *lock_path,
-                              char *err, size_t n)
+#ifndef _WIN32
+/* Process-wide lock of Python's initialization.  Each FMU carries its own copy of
+ * this shim (separate globals, separate mutex), so the lock is an flock of the file
+ * that holds Python's code: every copy resolves the same inode.  flock is per open
+ * file description, so it also excludes other descriptors of this process.
+ * Measured (issue 10): ShipPlant and NfadAutopilot first instantiated at once from
+ * two threads of a C host segfaulted 3 of 3 runs, both threads in Py_InitializeEx:
+ * the first copy had dlopened libpython RTLD_GLOBAL, the second then found Python
+ * "already in the process" and initialized it unlocked. */
+static int lock_file(const char *path)
+{
+    int fd;
+    if (path == NULL || path[0] == '\0')
+        return -1;
+    fd = open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return -1;
+    while (flock(fd, LOCK_EX) != 0 && errno == EINTR)
+        ;
+    return fd;
+}
+
+/* lock the file the symbol sym lives in (libpython, or the executable when Python is
+ * linked into it: dladdr then gives argv[0], possibly relative, hence /proc/self/exe) */
+static int lock_python_of(void *sym)
+{
+    Dl_info info;
+    int fd = -1;
+    if (sym != NULL && dladdr(sym, &info) != 0)
+        fd = lock_file(info.dli_fname);
+    if (fd < 0)
+        fd = lock_file("/proc/self/exe");
+    return fd;
+}
+
+static void unlock_file(int fd)
+{
+    if (fd >= 0) {
+        (void)flock(fd, LOCK_UN);
+        close(fd);
+    }
+}
+#endif
+
+/* locked: the caller holds the lock (try_libpython takes it before its dlopen);
+ * otherwise it is taken here on the file that holds Py_IsInitialized. */
+static int ensure_initialized(void *lib, const char *program, int locked, char *err, size_t n)
 {
     PyIntVoid is_init = NULL;
     PyVoidInt init_ex = NULL;
@@ -542,16 +588,14 @@ static int ensure_initialized(void *lib, const char *program, const char *lock_p
     }
 #ifndef _WIN32
     /* Several FMUs (separate copies of this shim) may instantiate at once from
-     * different threads: serialize check-and-initialize on a lock all copies
-     * share, an flock on the libpython file (per open file description, so it
-     * also excludes other descriptors of this process). */
-    if (lock_path != NULL && lock_path[0] != '\0') {
-        fd = open(lock_path, O_RDONLY | O_CLOEXEC);
-        if (fd >= 0)
-            (void)flock(fd, LOCK_EX);
+     * different threads: check-and-initialize under the process-wide lock. */
+    if (!locked) {
+        void *sym;
+        memcpy(&sym, &is_init, sizeof sym);
+        fd = lock_python_of(sym);
     }
 #else
-    (void)lock_path;
+    (void)locked;
 #endif
     if (!is_init()) {
         /* UTF-8 mode (PEP 540): FMI strings and resource paths are UTF-8, but an
@@ -572,10 +616,7 @@ static int ensure_initialized(void *lib, const char *program, const char *lock_p
         (void)save_thread(); /* release the GIL; pythonfmu takes it per call */
     }
 #ifndef _WIN32
-    if (fd >= 0) {
-        (void)flock(fd, LOCK_UN);
-        close(fd);
-    }
+    unlock_file(fd);
 #endif
     return 1;
 }
@@ -618,19 +659,28 @@ static int try_libpython(const char *lib, const char *program, const char *prefi
 {
     char err[1024];
     void *h;
+    int fd, ok;
     if (prefix != NULL && prefix[0] != '\0' && m > 0 && getenv("PYTHONHOME") == NULL &&
         !has_stdlib(prefix, m)) {
         /* Py_Initialize aborts the process when it finds no standard library */
         append(tried, ntried, "\n  %s: no standard library at %s/lib/python3.%d", lib, prefix, m);
         return 0;
     }
+    /* A path is locked BEFORE the dlopen: once libpython is global, another copy of
+     * the shim finds Python "in the process" and would otherwise initialize it itself,
+     * without this candidate's program name (its venv).  A soname is locked after
+     * (ensure_initialized, on the file the loader chose). */
+    fd = strchr(lib, '/') != NULL ? lock_file(lib) : -1;
     h = dlopen(lib, RTLD_NOW | RTLD_GLOBAL); /* never closed: the process keeps Python */
     if (h == NULL) {
         lib_error(err, sizeof err);
         append(tried, ntried, "\n  %s: %s", lib, err);
+        unlock_file(fd);
         return 0;
     }
-    if (!ensure_initialized(h, program, lib, err, sizeof err)) {
+    ok = ensure_initialized(h, program, fd >= 0, err, sizeof err);
+    unlock_file(fd);
+    if (!ok) {
         append(tried, ntried, "\n  %s: %s", lib, err);
         return 0;
     }
@@ -755,7 +805,7 @@ static int find_python(const char *dir, char *err, size_t n)
 
     self = dlsym(RTLD_DEFAULT, "Py_IsInitialized");
     if (self != NULL) /* Python is in the process: initialize it if its host did not */
-        return ensure_initialized(RTLD_DEFAULT, "", "", err, n);
+        return ensure_initialized(RTLD_DEFAULT, "", 0, err, n);
 
     tried[0] = '\0';
     env = getenv(SHIM_LIBPYTHON_ENV);
@@ -836,7 +886,7 @@ static int find_python(const char *dir, char *err, size_t n)
                        name, prefix, m);
                 continue;
             }
-            if (ensure_initialized(h, program, info.dli_fname, err, n))
+            if (ensure_initialized(h, program, 0, err, n))
                 return 1;
             append(tried, sizeof tried, "\n  %s: %s", name, err);
         }
@@ -859,7 +909,7 @@ static int find_python(const char *dir, char *err, size_t n)
     (void)dir;
     if (py == NULL)
         return 1; /* a stand-in inner without Python (tests), or it failed to load */
-    return ensure_initialized((void *)py, "", "", err, n);
+    return ensure_initialized((void *)py, "", 0, err, n);
 }
 #endif
 
