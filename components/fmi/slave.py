@@ -111,6 +111,7 @@ class _SlaveMethods:
         self._warned = set()
         self._inputs_changed = False
         self._step_warning = getattr(self.model, "step_warning", None)
+        self._step_refusal = getattr(self.model, "step_refusal", None)  # models/protocol.py
         for spec in self.specs:
             self.register_variable(self._variable(spec))
         # value reference -> spec, per FMI type: the get/set paths below look names up
@@ -254,6 +255,11 @@ class _SlaveMethods:
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: the step from t = {current_time!r} s "
                            f"by {step_size!r} s ends past the stopTime {self._stop_time!r} s given to "
                            f"fmi2SetupExperiment (FMI 2.0 section 2.1.6); nothing changed")
+            return True
+        refusal = self._step_refusal(step_size) if self._step_refusal is not None else None
+        if refusal:  # a bounded answer to a long step (a host must never hang)
+            self.log_error(f"{self.instance_name}: fmi2DoStep refused at t = {current_time!r} s: "
+                           f"{refusal}; nothing changed")
             return True
 
         if self.model.fault_time >= 0.0 and fault.due(self.model, current_time):

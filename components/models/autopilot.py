@@ -57,6 +57,7 @@ import numbers
 from .errors import ParameterError
 from .fuzzy_gains import DEFAULT_RESOLUTION, OUTPUT_RANGES, FuzzyGainScheduler
 from .pid_design import LISTING_GAINS
+from .protocol import step_work_refusal
 
 MODES = ("pid", "fuzzy_pid", "nf", "nd", "nfad")
 GAIN_SOURCES = ("gain_shaping", "direct")
@@ -288,10 +289,18 @@ class NfadAutopilot:
         self._act(self.steering_step if self.steering_step > 0 else 0.0)
         self._next_k = 1
 
+    def step_refusal(self, h):
+        """A step spanning more than MAX_STEP_WORK steering instants (protocol.py)."""
+        ts = float(self.steering_step)
+        return step_work_refusal(h, h / ts, "steering instants", ts) if ts > 0.0 else None
+
     def advance(self, t, h):
         h = float(h)
         if not (h >= 0.0 and math.isfinite(h)):
             raise ValueError(f"step size h must be finite and >= 0, got {h!r}")
+        refusal = self.step_refusal(h)
+        if refusal:
+            raise ParameterError("step size", h, refusal)
         t_end = float(t) + h
         # the held order applied over the whole host step [t, t + h]
         self.rudder_order_integral_sq += self.rudder_order * self.rudder_order * h

@@ -47,6 +47,7 @@ from . import waves as waves_mod
 from . import wind as wind_mod
 from .errors import ParameterError
 from .noise import BandLimitedWhiteNoise
+from .protocol import step_work_refusal
 from .wave_filter import WaveFilter
 
 KNOT = 1852.0 / 3600.0
@@ -219,10 +220,18 @@ class Disturbances:
     INITIAL_DEPENDENCIES = None  # set below, from the groups of the module
 
 
+    def _noise_sample_time(self) -> float:
+        return min(self.gust_sample_time if self.wind_model != "off" else math.inf,
+                   self.wave_sample_time if self.wave_model == "filter" else math.inf)
+
+    def step_refusal(self, h: float):
+        """A step needing more than MAX_STEP_WORK noise samples (protocol.py)."""
+        shortest = self._noise_sample_time()
+        return step_work_refusal(h, h / shortest, "noise samples", shortest)
+
     def step_warning(self, h: float):
         """A host step longer than a noise sample time changes what a plant sees."""
-        shortest = min(self.gust_sample_time if self.wind_model != "off" else math.inf,
-                       self.wave_sample_time if self.wave_model == "filter" else math.inf)
+        shortest = self._noise_sample_time()
         if h > shortest * (1 + 1e-9):
             return (f"the communication step {h:g} s is longer than the noise sample time "
                     f"{shortest:g} s: a plant then sees one noise sample held for the whole step, "

@@ -57,6 +57,7 @@ import math
 from . import clarke, ship
 from . import maneuvering_coefficients as mc
 from .errors import ParameterError
+from .protocol import step_work_refusal
 from .steering_gear import rudder_after, rudder_rate
 
 DEG = math.pi / 180.0
@@ -397,7 +398,14 @@ class ShipManeuvering:
         self._delta = 0.0
         self._update_outputs()
 
+    def step_refusal(self, h: float):
+        """A step needing more than MAX_STEP_WORK RK4 steps (protocol.py)."""
+        return step_work_refusal(h, h / self.max_internal_step, "internal steps", self.max_internal_step)
+
     def advance(self, t: float, h: float) -> None:
+        refusal = self.step_refusal(h)
+        if refusal:
+            raise ParameterError("step size", h, refusal)
         n = max(1, math.ceil(h / self.max_internal_step - 1e-9))
         dt = h / n
         x, delta = tuple(self._x), self._delta

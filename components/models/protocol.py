@@ -15,6 +15,13 @@ calls these methods:
     the outputs. The result must not depend on how the host splits time into steps
     beyond that (internal integration steps and random processes run on their own
     clocks).
+``step_refusal(h) -> str | None`` (optional)
+    Why a communication step of ``h`` seconds is refused before anything changes, or
+    ``None``. Each model bounds the work of one step (:data:`MAX_STEP_WORK` internal
+    integration steps, steering instants or noise samples, :func:`step_work_refusal`):
+    a long step without a stopTime is legal, but the host must get an answer, not a hang.
+    The glue refuses such a step with fmi2Error, "nothing changed", and the instance stays
+    usable; ``advance`` raises :class:`~components.models.errors.ParameterError`.
 ``get_state() -> dict`` / ``set_state(dict)``
     The complete internal state (everything that is not a parameter or an input),
     JSON-serialisable, so that save / run on / restore / run again gives identical
@@ -31,7 +38,26 @@ which the glue writes into the modelDescription:
     (InitialUnknowns dependencies); tests/fmus/test_model_structure.py checks both
     directions by perturbation. ``None``: undeclared (a host then assumes everything).
 """
+from __future__ import annotations
+
 from typing import Protocol
+
+# The most units of work (internal RK4 steps, steering instants, noise samples) one
+# communication step may take. Measured on the shared 2-core machine (CPU time, Python
+# 3.11): ShipPlant ~10 us per RK4 step, ShipManeuvering and NfadAutopilot ~30 us per RK4
+# step / steering instant, so the longest step accepted takes about 1 to 3 s (up to ~9 s
+# under load); without the bound ShipPlant did not answer doStep(h = 1e6 s) within 60 s.
+MAX_STEP_WORK = 100_000
+
+
+def step_work_refusal(h: float, count: float, what: str, per: float) -> str | None:
+    """The refusal of a step of h seconds that needs ``count`` ``what`` (one every ``per``
+    seconds) when that is more than :data:`MAX_STEP_WORK`, else None."""
+    if count <= MAX_STEP_WORK:
+        return None
+    return (f"the communication step h = {h:g} s needs {count:.3g} {what} of {per:g} s, more than "
+            f"the {MAX_STEP_WORK} one step may take (docs/fmus.md); use steps of at most "
+            f"{MAX_STEP_WORK * per:g} s")
 
 
 class Model(Protocol):

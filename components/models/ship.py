@@ -18,6 +18,7 @@ import math
 
 from . import clarke
 from .errors import ParameterError
+from .protocol import step_work_refusal
 from .ship_dynamics import NONLINEAR_TERMS, nomoto_yaw_acceleration
 from .steering_gear import rudder_after, rudder_rate
 
@@ -322,8 +323,17 @@ class ShipPlant:
         self.rudder_hold_samples = 1 if self.rudder_hold_interval > 0.0 else 0
         self._update_outputs()
 
+    def step_refusal(self, h: float):
+        """A step needing more than MAX_STEP_WORK RK4 steps and hold samples (protocol.py)."""
+        ti = float(self.rudder_hold_interval)
+        rate = 1.0 / self.max_internal_step + (1.0 / ti if ti > 0.0 else 0.0)  # per second
+        return step_work_refusal(h, h * rate, "internal steps", 1.0 / rate)
+
     def advance(self, t: float, h: float) -> None:
         t, h = float(t), float(h)
+        refusal = self.step_refusal(h)
+        if refusal:
+            raise ParameterError("step size", h, refusal)
         ti = float(self.rudder_hold_interval)
         if ti <= 0.0:
             self._integrate(h, held=None)
