@@ -580,15 +580,11 @@ static int ensure_initialized(void *lib, const char *program, int locked, char *
         snprintf(err, n, "the loaded library is not a CPython 3 libpython (no Py_InitializeEx)");
         return 0;
     }
-    minor = version_minor(get_version());
-    if (minor < SHIM_PY_MIN_MINOR) {
-        snprintf(err, n, "the Python found is %.20s; this FMU needs CPython 3.%d or newer",
-                 get_version(), SHIM_PY_MIN_MINOR);
-        return 0;
-    }
 #ifndef _WIN32
     /* Several FMUs (separate copies of this shim) may instantiate at once from
-     * different threads: check-and-initialize under the process-wide lock. */
+     * different threads: check-and-initialize under the process-wide lock, the
+     * version too (Py_GetVersion formats into a static buffer that Py_InitializeEx
+     * also writes: helgrind reported the two threads' writes). */
     if (!locked) {
         void *sym;
         memcpy(&sym, &is_init, sizeof sym);
@@ -597,6 +593,15 @@ static int ensure_initialized(void *lib, const char *program, int locked, char *
 #else
     (void)locked;
 #endif
+    minor = version_minor(get_version());
+    if (minor < SHIM_PY_MIN_MINOR) {
+        snprintf(err, n, "the Python found is %.20s; this FMU needs CPython 3.%d or newer",
+                 get_version(), SHIM_PY_MIN_MINOR);
+#ifndef _WIN32
+        unlock_file(fd);
+#endif
+        return 0;
+    }
     if (!is_init()) {
         /* UTF-8 mode (PEP 540): FMI strings and resource paths are UTF-8, but an
          * embedded Py_InitializeEx takes the locale's encoding, ASCII in a host

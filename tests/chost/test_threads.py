@@ -10,7 +10,9 @@ alone in a single-threaded process: the instances share one interpreter and noth
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
+from pathlib import Path
 
 import fmpy
 import pytest
@@ -39,16 +41,17 @@ def fmu_args(extracted, name):
     return [str(folder), model_id, guid, str(vrs[output]), str(vrs[input_]), repr(value)]
 
 
-def run_threads(host, n_threads, fmu_list, extracted):
-    args = [str(host), str(n_threads), str(REPS), str(STEPS)]
+def run_threads(host, n_threads, fmu_list, extracted, reps=REPS, steps=STEPS, prefix=(), env=None):
+    args = [*prefix, str(host), str(n_threads), str(reps), str(steps)]
     for name in fmu_list:
         args += fmu_args(extracted, name)
-    run = subprocess.run(args, capture_output=True, text=True, timeout=600, env={"PATH": "/usr/bin:/bin"})
+    run = subprocess.run(args, capture_output=True, text=True, timeout=900,
+                         env=env or {"PATH": "/usr/bin:/bin"})
     assert run.returncode == 0, f"exit {run.returncode}\n{run.stdout[-2000:]}\n{run.stderr[-3000:]}"
     assert run.stdout.rstrip().endswith("END")
     results = [LINE.fullmatch(line).groups() for line in run.stdout.splitlines() if line.startswith("thread")]
-    assert len(results) == n_threads * REPS, run.stdout
-    return results
+    assert len(results) == n_threads * reps, run.stdout
+    return (results, run.stderr) if prefix else results
 
 
 @pytest.fixture(scope="module")
@@ -86,3 +89,20 @@ def test_instances_of_one_fmu_in_four_threads_run_as_they_do_alone(threads_host,
     results = run_threads(threads_host, 4, [name], extracted)
     assert {r[1] for r in results} == {name}
     check(results, alone)
+
+
+def test_under_valgrind_two_different_fmus_started_at_once_make_no_invalid_read_or_write(
+        threads_host, extracted):
+    """One repetition of 20 steps per thread (~90 s under valgrind on the loaded machine);
+    PYTHONMALLOC=malloc so that valgrind sees Python's allocations. Only invalid accesses
+    count, as in test_c_master.py: libpython itself reports uninitialised values."""
+    from tests.chost.test_c_master import invalid_accesses
+    if shutil.which("valgrind") is None:
+        pytest.fail("valgrind is needed (tools/setup.sh installs Debian's valgrind)")
+    supp = Path(__file__).with_name("valgrind.supp")
+    results, log = run_threads(threads_host, 2, ["ShipPlant", "NfadAutopilot"], extracted, reps=1, steps=20,
+                               prefix=("valgrind", f"--suppressions={supp}", "--errors-for-leak-kinds=none"),
+                               env={"PATH": "/usr/bin:/bin", "PYTHONMALLOC": "malloc"})
+    assert {r[3] for r in results} == {"0"}
+    assert "ERROR SUMMARY" in log
+    assert invalid_accesses(log) == [], "\n".join(invalid_accesses(log))
