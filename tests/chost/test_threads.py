@@ -17,8 +17,7 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from tests.chost.conftest import HERE
-
+HERE = Path(__file__).resolve().parent
 REPS, STEPS = 3, 500
 # (output read after the last step, input set before initialization, its value)
 PROBES = {"ShipPlant": ("heading", "rudder_order", 0.1),
@@ -96,7 +95,6 @@ def test_under_valgrind_two_different_fmus_started_at_once_make_no_invalid_read_
     """One repetition of 20 steps per thread (~90 s under valgrind on the loaded machine);
     PYTHONMALLOC=malloc so that valgrind sees Python's allocations. Only invalid accesses
     count, as in test_c_master.py: libpython itself reports uninitialised values."""
-    from tests.chost.test_c_master import invalid_accesses
     if shutil.which("valgrind") is None:
         pytest.fail("valgrind is needed (tools/setup.sh installs Debian's valgrind)")
     supp = Path(__file__).with_name("valgrind.supp")
@@ -105,4 +103,5 @@ def test_under_valgrind_two_different_fmus_started_at_once_make_no_invalid_read_
                                env={"PATH": "/usr/bin:/bin", "PYTHONMALLOC": "malloc"})
     assert {r[3] for r in results} == {"0"}
     assert "ERROR SUMMARY" in log
-    assert invalid_accesses(log) == [], "\n".join(invalid_accesses(log))
+    invalid = re.findall(r"Invalid (?:read|write|free)[^\n]*\n(?:==\d+==[^\n]*\n){1,4}", log)
+    assert invalid == [], "\n".join(invalid)
