@@ -116,6 +116,7 @@ class _SlaveMethods:
         # when the step size differs from the last one asked or a parameter was set
         self._step_warning = getattr(self.model, "step_warning", None)
         self._checked_step = None
+        self._step_refusal = getattr(self.model, "step_refusal", None)  # models/protocol.py
         for spec in self.specs:
             self.register_variable(self._variable(spec))
         # value reference -> spec, per FMI type: the get/set paths below look names up
@@ -266,6 +267,15 @@ class _SlaveMethods:
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: the step from t = {current_time!r} s "
                            f"by {step_size!r} s ends past the stopTime {self._stop_time!r} s given to "
                            f"fmi2SetupExperiment (FMI 2.0 section 2.1.6); nothing changed")
+            return True
+        # a bounded answer to a long step (a host must never hang); like the step warning it
+        # depends on h and the parameters only, so it is asked again only when one changed
+        # (a refused step is never recorded as checked)
+        refusal = (self._step_refusal(step_size)
+                   if self._step_refusal is not None and step_size != self._checked_step else None)
+        if refusal:
+            self.log_error(f"{self.instance_name}: fmi2DoStep refused at t = {current_time!r} s: "
+                           f"{refusal}; nothing changed")
             return True
 
         model = self.model
