@@ -284,13 +284,13 @@ class _SlaveMethods:
             self._phase = states.ERROR if model.fault_kind == "error" else states.STEP_FAILED
             return result
         try:
-            check = self._step_warning
-            if check is not None and step_size != self._checked_step:
-                warning = check(step_size)
+            if step_size != self._checked_step:
+                check = self._step_warning
+                warning = check(step_size) if check is not None else None
                 if warning and warning not in self._warned:  # once per instance and message
                     self._warned.add(warning)
                     self.log_warning(f"{self.instance_name}: {warning}")
-                self._checked_step = step_size
+                self._checked_step = step_size  # refusal and warning asked for this h
             model.advance(current_time, step_size)
             return True
         except ParameterError as error:
