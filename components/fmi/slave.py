@@ -51,7 +51,7 @@ _INVALID = "invalid serialized FMU state"
 _STEP_COMPLETE, _INF = states.STEP_COMPLETE, math.inf  # looked up on every fmi2DoStep
 
 
-_STATE_KEYS = ("values", "model", "phase", "start_time", "stop_time", "initial_outputs")
+_STATE_KEYS = ("values", "model", "phase", "start_time", "stop_time", "initial_outputs", "time")
 
 
 def _state_problem(state):
@@ -109,6 +109,7 @@ class _SlaveMethods:
         self._start_time = 0.0
         self._stop_time = None  # defined by fmi2SetupExperiment, else None
         self._stop_limit = states.stop_limit(None)  # a step may end up to there
+        self._time = None  # the FMU's time: the start time, then where the last step ended
         self._initial_outputs = False
         self._warned = set()
         self._inputs_changed = False
@@ -246,6 +247,7 @@ class _SlaveMethods:
                 self.model.initialize(self._start_time)
             self._initial_outputs = False
             self._phase = states.STEP_COMPLETE
+            self._time = self._start_time
             for warning in getattr(self.model, "warnings", lambda: [])():
                 self.log_warning(f"{self.instance_name}: {warning}")
         self._guarded("exit_initialization_mode", initialize)
@@ -262,6 +264,16 @@ class _SlaveMethods:
         if not (0.0 < step_size < _INF and -_INF < current_time < _INF):
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: communication step "
                            f"{step_size!r} at t = {current_time!r} must be finite and > 0; nothing changed")
+            return True
+        # FMI 2.0 4.2.2: currentCommunicationPoint is where the FMU's time stands (the start
+        # time, then the end of the last step; a jump needs fmi2SetFMUstate). Refused as the
+        # Reference-FMUs refuse it, but the instance stays usable; a host that sums its steps
+        # drifts by far less than the tolerance (ecos: 5e-12 s over 30 000 steps).
+        if self._time is not None and abs(current_time - self._time) > max(1e-6 * step_size,
+                                                                            1e-12 * abs(self._time)):
+            self.log_error(f"{self.instance_name}: fmi2DoStep refused: currentCommunicationPoint "
+                           f"{current_time!r} s, but the FMU's time is {self._time!r} s (the start time or the "
+                           f"end of the last step; FMI 2.0 section 4.2.2); nothing changed")
             return True
         if current_time + step_size > self._stop_limit:  # states.past_stop_time
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: the step from t = {current_time!r} s "
@@ -292,6 +304,7 @@ class _SlaveMethods:
                     self.log_warning(f"{self.instance_name}: {warning}")
                 self._checked_step = step_size  # refusal and warning asked for this h
             model.advance(current_time, step_size)
+            self._time = current_time + step_size
             return True
         except ParameterError as error:
             self._phase = states.ERROR
@@ -405,7 +418,7 @@ class _SlaveMethods:
             built = self._model_initialized()
             return {"values": values, "model": self.model.get_state() if built else None,
                     "phase": self._phase, "start_time": self._start_time, "stop_time": self._stop_time,
-                    "initial_outputs": self._initial_outputs and built}
+                    "initial_outputs": self._initial_outputs and built, "time": self._time}
         return self._guarded("fmi2GetFMUstate", snapshot, failure={})
 
     def _set_fmu_state(self, state):
@@ -431,6 +444,7 @@ class _SlaveMethods:
             self._stop_time = state["stop_time"]
             self._stop_limit = states.stop_limit(self._stop_time)
             self._initial_outputs = state["initial_outputs"]
+            self._time = state["time"]
             self._checked_step = None
         self._guarded("fmi2SetFMUstate", restore)
 
