@@ -69,7 +69,9 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
             row[f"{signal}_max_deviation"] = result["max_deviation"]
             row[f"{signal}_in_tube"] = bool(result["passed"])
             lines.append(f"  {variant.label}: {signal}: {'inside' if result['passed'] else 'OUTSIDE'} the "
-                         f"tube, max deviation {result['max_deviation']:.3g}" + (f" {unit}" if unit else ""))
+                         f"tube, max deviation {result['max_deviation']:.3g}" + (f" {unit}" if unit else "")
+                         + (f"; {int(result['n_nonfinite'])} point(s) NaN/inf where the reference is finite"
+                            if result["n_nonfinite"] else ""))
     return lines
 
 

@@ -662,10 +662,13 @@ def tube_compare(t_ref, y_ref, t, y, abs_tol, rel_tol=0.0, time_tol=0.0):
     minimum of (y_ref - w) and the upper bound the maximum of (y_ref + w) over
     [t_i - time_tol, t_i + time_tol] (reference taken piecewise linear, clipped to its
     time range). A reference time outside the signal's time range has no value and
-    counts as a violation.
+    counts as a violation, and so does a NaN or infinite signal value where the reference
+    is finite (NaN compares False with every bound, so it is tested for explicitly).
 
     Returns ``passed`` (bool: no point outside the tube), ``max_deviation`` = max
-    |y(t_i) - y_ref(t_i)| (units of y, inf if a point has no value), ``max_excess`` = how
+    |y(t_i) - y_ref(t_i)| (units of y, inf if a point has no value or a non-finite
+    value where the reference is finite), ``n_nonfinite`` (reference points where the
+    signal is NaN/inf but the reference finite), ``max_excess`` = how
     far the worst point lies outside the tube (0 if passed), ``fraction_outside``
     (points outside / reference points), ``first_violation_time`` [s] (nan if passed),
     ``n_points``.
@@ -685,10 +688,11 @@ def tube_compare(t_ref, y_ref, t, y, abs_tol, rel_tol=0.0, time_tol=0.0):
         hi_t = np.clip(tr + tt, tr[0], tr[-1])
         low = _window_extreme(tr, low, lo_t, hi_t, np.minimum)
         up = _window_extreme(tr, up, lo_t, hi_t, np.maximum)
+    nonfinite = covered & ~np.isfinite(yi) & np.isfinite(yr)
     excess = np.maximum(low - yi, yi - up)
-    excess = np.where(covered, excess, np.inf)
+    excess = np.where(covered & ~nonfinite, excess, np.inf)
     bad = excess > 0.0
-    dev = np.where(covered, np.abs(yi - yr), np.inf)
+    dev = np.where(covered & ~nonfinite, np.abs(yi - yr), np.inf)
     return {
         "passed": bool(not np.any(bad)),
         "max_deviation": float(np.max(dev)),
@@ -696,4 +700,5 @@ def tube_compare(t_ref, y_ref, t, y, abs_tol, rel_tol=0.0, time_tol=0.0):
         "fraction_outside": float(np.count_nonzero(bad) / tr.size),
         "first_violation_time": float(tr[np.argmax(bad)]) if np.any(bad) else NAN,
         "n_points": float(tr.size),
+        "n_nonfinite": float(np.count_nonzero(nonfinite)),
     }

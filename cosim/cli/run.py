@@ -68,9 +68,9 @@ def add_parsers(sub, root: Path) -> None:
     cmp_.add_argument("reference", type=Path, help="the reference result CSV")
     cmp_.add_argument("result", type=Path, help="the result CSV to check")
     cmp_.add_argument("--signal", action="append", help="a column to compare (repeat; default: all common)")
-    cmp_.add_argument("--abs-tol", type=float, default=1e-6, help="absolute tolerance, in each signal's unit")
-    cmp_.add_argument("--rel-tol", type=float, default=0.0, help="tolerance relative to |reference|")
-    cmp_.add_argument("--time-tol", type=float, default=0.0, help="allowed shift in time (s)")
+    cmp_.add_argument("--abs-tol", type=_tolerance, default=1e-6, help="absolute tolerance, in each signal's unit")
+    cmp_.add_argument("--rel-tol", type=_tolerance, default=0.0, help="tolerance relative to |reference|")
+    cmp_.add_argument("--time-tol", type=_tolerance, default=0.0, help="allowed shift in time (s)")
     cmp_.set_defaults(func=cmd_compare)
 
 
@@ -361,6 +361,20 @@ def cmd_inspect(args) -> int:
     return EXIT_OK
 
 
+def _tolerance(text: str) -> float:
+    """A ``nfad compare`` tolerance: a finite number >= 0 (a negative one would make a
+    tube no result can lie in)."""
+    import argparse
+    import math
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: a tolerance is a finite number >= 0")
+    return value
+
+
 def _read_columns(path):
     """A result CSV as :class:`cosim.core.columns.Columns` (each column's unit from the
     <name>.metadata.json beside it; unknown without it)."""
@@ -372,6 +386,12 @@ def _read_columns(path):
         raise ScenarioError(f"{path}: not a result CSV ({error or 'empty'})") from None
     if not len(columns.get("time", ())):
         raise ScenarioError(f"{path}: no rows")
+    if len(columns["time"]) < 2:
+        raise ScenarioError(f"{path}: one row only (a tube comparison needs at least two rows)")
+    import numpy as np
+    time = np.asarray(columns["time"], dtype=float)
+    if not np.all(np.isfinite(time)) or np.any(np.diff(time) <= 0.0):
+        raise ScenarioError(f"{path}: its time column is not finite and strictly increasing")
     return columns
 
 
@@ -402,5 +422,7 @@ def cmd_compare(args) -> int:
         failed |= not r["passed"]
         unit = ref.units.get(name) or other.units.get(name) or "(unit unknown)"
         note = f" (the result's {converted[name]} converted)" if name in converted else ""
+        if r["n_nonfinite"]:
+            note += f"; {int(r['n_nonfinite'])} point(s) NaN/inf where the reference is finite (outside the tube)"
         print(f"{'ok  ' if r['passed'] else 'FAIL'} {name:{width}s}  max deviation {r['max_deviation']:.3g} {unit}{note}")
     return EXIT_COMPARE_FAILED if failed else EXIT_OK

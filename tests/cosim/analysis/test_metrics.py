@@ -268,3 +268,13 @@ def test_tube_time_tolerance_and_coverage():
     short = M.tube_compare(tr, ref, tr[:5000], ref[:5000], abs_tol=0.01)
     assert not short["passed"] and short["max_deviation"] == math.inf
     assert short["first_violation_time"] == pytest.approx(tr[5000])
+
+
+def test_a_nan_or_inf_signal_value_where_the_reference_is_finite_is_outside_the_tube():
+    tr = np.array([0.0, 1.0, 2.0])
+    ref = np.array([1.0, 2.0, 3.0])
+    for value in (math.nan, math.inf, -math.inf):
+        r = M.tube_compare(tr, ref, tr, np.array([1.0, 2.0, value]), abs_tol=1e-6)
+        assert not r["passed"] and r["n_nonfinite"] == 1.0
+        assert r["max_deviation"] == math.inf and r["first_violation_time"] == 2.0
+    assert M.tube_compare(tr, ref, tr, ref.copy(), abs_tol=1e-6)["n_nonfinite"] == 0.0
