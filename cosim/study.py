@@ -17,12 +17,18 @@ from .core.simulation import Simulation
 from .errors import ScenarioError
 
 
-def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> list[str]:
+class StudyReport(list):
+    """The lines a study prints; ``compare_failed`` is True when a ``[compare]`` signal of
+    a variant left the tube (``nfad run`` exits 1 then, as ``nfad compare`` does)."""
+    compare_failed: bool = False
+
+
+def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> StudyReport:
     """Run every variant of the scenario; write a table (CSV and Markdown) and plots."""
     _check_figures(scenario)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, runs, lines, cases, results_of = [], [], [], [], []
+    rows, runs, lines, cases, results_of = [], [], StudyReport(), [], []
     for variant in scenario.variants:
         case = scenario.with_variant(variant)
         sim = Simulation(case, fmus=fmus, out=out / case.name)
@@ -37,6 +43,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
         results_of.append(results)
     if scenario.compare is not None:
         lines += _compare_variants(scenario, runs, rows)
+        lines.compare_failed = any(v is False for r in rows for k, v in r.items() if k.endswith("_in_tube"))
     keys = list(dict.fromkeys(k for r in rows for k in r))
     table_csv = out / f"{scenario.name}.table.csv"
     with table_csv.open("w", newline="") as f:

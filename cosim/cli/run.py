@@ -256,6 +256,9 @@ def _run_study(sim, args) -> int:
     print(f"results in {sim.out}/")
     for line in lines:
         print(line)
+    if lines.compare_failed:
+        print("a [compare] signal left the tube (exit 1)", file=sys.stderr)
+        return EXIT_COMPARE_FAILED
     return EXIT_OK
 
 

@@ -331,6 +331,8 @@ class Scenario(Strict):
         if self.compare is not None and self.compare.reference not in [v.label for v in self.variants]:
             raise ValueError(f"compare.reference {self.compare.reference!r} is not a variant label "
                              f"({[v.label for v in self.variants]})")
+        if self.compare is not None:
+            self._check_compare_signals()
         if self.steering is not None and self.steering.component is not None:
             if self.steering.component not in self.components:
                 raise ValueError(f"steering.component {self.steering.component!r} is not a component "
@@ -340,6 +342,20 @@ class Scenario(Strict):
                 raise ValueError(f"event at time {event.time} is before start_time or at/after stop_time "
                                  f"([{self.start_time}, {self.stop_time})): it would never be applied")
         return self
+
+    def _check_compare_signals(self) -> None:
+        """Every ``compare.signals`` entry is a column every variant logs (checked before
+        anything runs: a misspelt column would otherwise fail after all the runs)."""
+        from .model_description import close_names
+        for i, signal in enumerate(self.compare.signals):
+            for variant in self.variants:
+                logged = [c for c, _, _ in (variant.logging or self.logging).columns()]
+                if signal not in logged:
+                    close = close_names(signal, logged)
+                    hint = (f"; did you mean {' or '.join(map(repr, close))}?" if close else
+                            f" (logged: {', '.join(logged) or 'only time'})")
+                    raise ValueError(f"compare.signals[{i}]: {signal!r} is not a column logged by the variant "
+                                     f"{variant.label!r}{hint}")
 
     def with_variant(self, variant: "Variant") -> "Scenario":
         """This scenario with one variant's changes applied (validated again)."""

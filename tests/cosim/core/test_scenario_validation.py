@@ -234,3 +234,15 @@ def test_logging_columns_are_unique_and_not_time(variables):
     data["logging"] = {"variables": variables}
     with pytest.raises(ScenarioError):
         build_scenario(data)
+
+
+def test_a_compare_signal_a_variant_does_not_log_is_refused_naming_its_index_and_the_close_column():
+    data = ship_alone_dict()
+    data["variants"] = [{"label": "a"}, {"label": "b", "logging": {"variables": ["ship.heading"]}}]
+    data["compare"] = {"reference": "a", "signals": ["ship.heading", "ship.yaw_rat"], "abs_tol": 1e-6}
+    text = refused(data)
+    assert "compare.signals[1]" in text and "'ship.yaw_rat'" in text and "did you mean 'ship.yaw_rate'" in text
+    data["compare"]["signals"] = ["ship.heading", "ship.yaw_rate"]  # b logs no yaw rate
+    assert "variant 'b'" in refused(data)
+    data["compare"]["signals"] = ["ship.heading"]
+    scenario_mod.from_dict(data, SOURCE)
