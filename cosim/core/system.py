@@ -261,9 +261,23 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
 
     at_start = {dotted: i for i, ev in enumerate(scenario.events)
                 if ev.when is None and ev.time == scenario.start_time for dotted in ev.set}
+    steered = None if steering is None else f"{steering.target.component}.{steering.target.variable.name}"
+
+    def not_steered(s: Setting, where: str) -> None:
+        """The [steering] target set to another value elsewhere: one of the two would be
+        silently lost (a sweep axis or a start value over the steering target ran at
+        steering.step), so the conflict is refused."""
+        if steered is not None and f"{s.target.component}.{s.target.variable.name}" == steered \
+                and s.value != steering.value:
+            problems.append(f"{where}: sets {steered} = {s.value!r}, but steering.step sets it to "
+                            f"{steering.value!r} ([steering] parameter = {steering.target.variable.name!r}); "
+                            f"set the steering step in one place: steering.step (in a study: a variant's "
+                            f"steering_step; in a sweep: use the steering_step axis)")
+
     for s in parameters:
         dotted = f"{s.target.component}.{s.target.variable.name}"
         where = f"components.{s.target.component}.parameters.{s.target.variable.name}"
+        not_steered(s, where)
         if s.target.variable.causality == "input":  # a connection would overwrite the start value
             not_fed(s, where)
         if dotted in at_start:  # both would be applied at t0, the event last: say so instead
@@ -314,6 +328,8 @@ def build(scenario: Scenario, fmus_folder: Optional[Path] = None) -> System:
                 problems.append(f"events[{i}]: {s.target.label} is a {var.variability} parameter; "
                                 f"only tunable parameters and inputs can change during a run")
                 continue
+            if round(tick) == 0:
+                not_steered(s, f"events[{i}].set.{dotted}")
             events.setdefault(round(tick), []).append(s)
 
     order = scenario.order or list(scenario.components)

@@ -228,3 +228,23 @@ def test_a_start_value_that_a_t0_event_overrides_is_refused(fmus_dir):
     data["components"]["autopilot"]["parameters"]["heading_setpoint"] = 0.2
     with pytest.raises(ScenarioError, match=r"autopilot\.heading_setpoint is also set at t0 by events\[0\]"):
         system.build(build_scenario(data), fmus_dir)
+
+
+def test_a_start_value_of_the_steering_target_other_than_steering_step_is_refused_naming_both_keys(check):
+    data = loop_dict()
+    data["components"]["autopilot"]["parameters"]["steering_step"] = 2.0
+    text = check(data)
+    assert "components.autopilot.parameters.steering_step" in text and "steering.step" in text
+    assert "= 2.0" in text and "8.0" in text
+
+
+def test_a_t0_event_setting_the_steering_target_to_another_value_is_refused(check):
+    data = loop_dict()
+    data["events"][0]["set"]["autopilot.steering_step"] = 2.0
+    assert "events[0].set.autopilot.steering_step" in check(data)
+
+
+def test_the_steering_target_set_to_the_steering_step_elsewhere_is_accepted(fmus_dir):
+    data = loop_dict()
+    data["components"]["autopilot"]["parameters"]["steering_step"] = 8.0
+    assert system.build(build_scenario(data), fmus_dir).steering.value == 8.0

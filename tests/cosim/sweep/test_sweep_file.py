@@ -181,3 +181,9 @@ def test_a_sweep_file_in_any_folder_finds_its_named_base_in_the_scenario_folders
                           cwd=tmp_path)
     assert code == 0, err
     assert "2 cases" in out
+
+
+def test_an_axis_over_the_steering_target_is_refused_before_running_pointing_to_the_steering_step_axis(
+        tmp_path, fmus):
+    text = problem(tmp_path, '"autopilot.steering_step" = [1.0, 8.0]', fmus)
+    assert "autopilot.steering_step" in text and "use the steering_step axis" in text, text
