@@ -26,11 +26,11 @@ class StudyReport(list):
 def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> StudyReport:
     """Run every variant of the scenario; write a table (CSV and Markdown) and plots."""
     _check_figures(scenario)
+    variant_cases = [scenario.with_variant(v) for v in scenario.variants]  # every variant checked before any runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows, runs, lines, cases, results_of = [], [], StudyReport(), [], []
-    for variant in scenario.variants:
-        case = scenario.with_variant(variant)
+    for variant, case in zip(scenario.variants, variant_cases):
         sim = Simulation(case, fmus=fmus, out=out / case.name)
         sim.run(progress=progress(variant.label, case.ticks) if progress else None)
         columns = read_csv(sim.result_csv)

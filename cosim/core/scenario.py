@@ -333,6 +333,8 @@ class Scenario(Strict):
                              f"({[v.label for v in self.variants]})")
         if self.compare is not None:
             self._check_compare_signals()
+        if "course_keeping" in self.metrics and self.logging.decimation > 1:
+            self._check_decimated_steering()
         if self.steering is not None and self.steering.component is not None:
             if self.steering.component not in self.components:
                 raise ValueError(f"steering.component {self.steering.component!r} is not a component "
@@ -342,6 +344,30 @@ class Scenario(Strict):
                 raise ValueError(f"event at time {event.time} is before start_time or at/after stop_time "
                                  f"([{self.start_time}, {self.stop_time})): it would never be applied")
         return self
+
+    def _check_decimated_steering(self) -> None:
+        """course_keeping's J (eq. 40, the held order at each steering instant) and its
+        rudder integral (held between rows) are exact only when the logged rows include
+        every steering instant t0 + k * steering.step: with ``logging.decimation`` > 1
+        the steering step must be a whole number of logged intervals (decimation *
+        step). Measured on course_change with decimation 100 (10 s rows, 8 s steering):
+        J 4228 instead of 4246 deg^2, the integral +22 %."""
+        d, step = self.logging.decimation, self.step
+        steering = self.steering.step if self.steering is not None else 0.0
+        per_row = d * step
+        ratio = steering / per_row if steering > 0.0 else 0.0
+        if steering > 0.0 and abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1:
+            return
+        steps = round(steering / step) if steering > 0.0 else 0
+        divisors = [k for k in range(1, steps + 1) if steps % k == 0] if 0 < steps <= 100000 else []
+        shown = ", ".join(map(str, divisors[:12])) + (", ..." if len(divisors) > 12 else "")
+        raise ValueError(
+            f"logging.decimation = {d}: the logged rows (every {per_row:g} s) do not include every "
+            + (f"steering instant (steering.step = {steering:g} s)" if steering > 0.0 else
+               "steering instant (no [steering] step: the instants are the rudder's changes)")
+            + ", so metrics.course_keeping (J, steering operations, the rudder integral) would be "
+            f"wrong; use logging.decimation = 1"
+            + (f" or one that divides steering.step / step = {steps} ({shown})" if divisors else ""))
 
     def _check_compare_signals(self) -> None:
         """Every ``compare.signals`` entry is a column every variant logs (checked before

@@ -246,3 +246,24 @@ def test_a_compare_signal_a_variant_does_not_log_is_refused_naming_its_index_and
     assert "variant 'b'" in refused(data)
     data["compare"]["signals"] = ["ship.heading"]
     scenario_mod.from_dict(data, SOURCE)
+
+
+@pytest.mark.parametrize("decimation", [7, 100])
+def test_course_keeping_with_logged_rows_that_miss_steering_instants_is_refused(decimation):
+    data = loop_dict()
+    data["logging"]["decimation"] = decimation
+    data["metrics"] = {"course_keeping": {"heading": "ship.heading", "rudder": "autopilot.rudder_order"}}
+    text = refused(data)
+    assert f"logging.decimation = {decimation}" in text and "metrics.course_keeping" in text
+    assert "steering.step = 8 s" in text and "(1, 2, 4, 5, 8, 10, 16, 20, 40, 80)" in text
+
+
+def test_course_keeping_with_logged_rows_at_every_steering_instant_is_accepted():
+    data = loop_dict()
+    data["metrics"] = {"course_keeping": {"heading": "ship.heading", "rudder": "autopilot.rudder_order"}}
+    for decimation in (1, 4, 80):
+        data["logging"]["decimation"] = decimation
+        scenario_mod.from_dict(data, SOURCE)
+    data["logging"]["decimation"] = 1000  # no course_keeping: any decimation
+    data["metrics"] = {}
+    scenario_mod.from_dict(data, SOURCE)
