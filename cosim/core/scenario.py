@@ -366,7 +366,7 @@ class Scenario(Strict):
             + (f"steering instant (steering.step = {steering:g} s)" if steering > 0.0 else
                "steering instant (no [steering] step: the instants are the rudder's changes)")
             + ", so metrics.course_keeping (J, steering operations, the rudder integral) would be "
-            f"wrong; use logging.decimation = 1"
+            "wrong; use logging.decimation = 1"
             + (f" or one that divides steering.step / step = {steps} ({shown})" if divisors else ""))
 
     def _check_compare_signals(self) -> None:
