@@ -5,7 +5,8 @@ case). Nothing here knows about FMI.
 Metric kinds and their keys are in :mod:`cosim.core.metric_kinds`; ``EVALUATORS`` has one
 entry per kind (a test checks that the two agree). Variable names are 'component.variable':
 
-* ``course_keeping``: heading, rudder (the held order), setpoint_deg; the steering
+* ``course_keeping``: heading, rudder (the held order), setpoint_deg (else the set point
+  the scenario's events give, :func:`setpoint`); the steering
   instants are the rows where the ``updates`` column (the autopilot's update counter)
   changed, else they come from the scenario's steering step (our autopilot's semantics:
   t0 + k * step), else from the changes of the rudder order.
@@ -30,12 +31,64 @@ from . import metrics
 from .plots import run_plots
 
 
+def setpoint(scenario, spec: dict, t) -> tuple[object, object]:
+    """course_keeping's set point [rad] (a scalar or one value per row) and change time:
+    ``setpoint_deg`` if given (and ``change_time``); else the scenario's timed events on
+    the set-point input (``Scenario.setpoint_schedule``): at each row the value of the
+    last event at or before it (the first event's value before it), the change time the
+    first event's (the step response is of that change, up to the next). Without either,
+    0 (an autopilot's set point left at its start value, taken to be 0)."""
+    if "setpoint_deg" in spec:
+        return math.radians(spec["setpoint_deg"]), spec.get("change_time")
+    _, schedule = scenario.setpoint_schedule()
+    if not schedule:
+        return 0.0, spec.get("change_time")
+    t = np.asarray(t, dtype=float)
+    times = np.array([p[0] for p in schedule])
+    values = np.array([p[1] for p in schedule])
+    tol = 1e-9 * max(1.0, float(t[-1] - t[0]))
+    k = np.searchsorted(times, t + tol, side="right") - 1
+    sp = values[np.clip(k, 0, None)]
+    return sp, spec.get("change_time", float(times[0]))
+
+
+def setpoint_notes(scenario) -> list[str]:
+    """What a reader of the course_keeping metrics should know about their set point (a
+    change during the run: the step response and the heading RMS are of the first
+    change's segment only)."""
+    spec = scenario.metrics.get("course_keeping")
+    if spec is None:
+        return []
+    if "setpoint_deg" in spec:
+        try:
+            target, schedule = scenario.setpoint_schedule()
+        except ValueError:
+            return []
+        other = [(tm, v) for tm, v in schedule if abs(math.degrees(v) - spec["setpoint_deg"]) > 1e-9]
+        return [f"note: course_keeping: setpoint_deg = {spec['setpoint_deg']:g} is used, but the events set "
+                f"{target} to {', '.join(f'{math.degrees(v):g} deg at {tm:g} s' for tm, v in other)} (leave "
+                f"setpoint_deg out to take the set point from the events)"] if other else []
+    target, schedule = scenario.setpoint_schedule()
+    if not schedule:
+        return ["note: course_keeping: no event sets the set point: it is taken to be 0 (set "
+                "metrics.course_keeping.setpoint_deg if the autopilot's start value is another)"]
+    changes = [(tm, v) for (tm, v), (_, prev) in zip(schedule[1:], schedule) if v != prev]
+    if not changes:
+        return []
+    first, end = schedule[0][0], changes[0][0]
+    return [f"note: course_keeping: {target} changes at "
+            f"{', '.join(f'{tm:g} s (to {math.degrees(v):g} deg)' for tm, v in changes)}: the step response "
+            f"and heading RMS are of the change at {first:g} s to {math.degrees(schedule[0][1]):g} deg, "
+            f"over [{first:g}, {end:g}) s; J, the steering operations and the rudder integral over the whole run"]
+
+
 def _course_keeping(scenario, t, col, spec):
     steering = scenario.steering.step if scenario.steering and scenario.steering.step > 0 else None
     updates = col("updates") if "updates" in spec else None
-    return metrics.course_keeping(t, col("heading"), col("rudder"), math.radians(spec.get("setpoint_deg", 0.0)),
+    sp, change_time = setpoint(scenario, spec, t)
+    return metrics.course_keeping(t, col("heading"), col("rudder"), sp,
                                   steering_step=None if updates is not None else steering,
-                                  change_time=spec.get("change_time"), updates=updates)
+                                  change_time=change_time, updates=updates)
 
 
 def _turning_circle(scenario, t, col, spec):
@@ -107,6 +160,7 @@ def after_run(sim, plots: bool = True) -> list[str]:
     results, path = evaluate_run(scenario, columns, sim.out)
     lines = [f"metrics: {path}"]
     lines += [f"  {kind}.{key} = {value:.6g}" for kind, key, value in headline(results)]
+    lines += setpoint_notes(scenario)
     if plots:
         lines += [f"plot: {p}" for p in run_plots(scenario, columns, sim.out, results=results)]
     return lines

@@ -253,7 +253,7 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
       if it is outside at the end of the window (never settles).
     * ``heading_rms_deg``: time-weighted RMS of e over t >= ``after`` if given, else over
       t >= t_c + settling time (nan if it never settles; the whole run if there is no
-      change) [deg].
+      change), up to the next set-point change (the window's end) [deg].
     * ``steady_error_deg``: time-weighted mean of e over the last ``steady_fraction``
       (20 %) of the run [deg], signed (heading - setpoint).
 
@@ -362,8 +362,9 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
     else:
         t_from = t_c + settle if abs(delta) >= 1e-12 else float(t[0])
     ea = wrap_angle(psi - sp)
-    out["heading_rms_deg"] = (math.sqrt(_mean_from(t, ea ** 2, t_from)) * DEG_PER_RAD
-                              if math.isfinite(t_from) else NAN)
+    tr, er = t[:i_end], ea[:i_end]  # the window: up to the next set-point change
+    out["heading_rms_deg"] = (math.sqrt(_mean_from(tr, er ** 2, t_from)) * DEG_PER_RAD
+                              if math.isfinite(t_from) and tr.size >= 2 else NAN)
     out["steady_error_deg"] = _mean_from(
         t, ea, t[-1] - float(steady_fraction) * (t[-1] - t[0])) * DEG_PER_RAD
     return {k: float(v) for k, v in out.items()}

@@ -335,6 +335,8 @@ class Scenario(Strict):
             self._check_compare_signals()
         if "course_keeping" in self.metrics and self.logging.decimation > 1:
             self._check_decimated_steering()
+        if "course_keeping" in self.metrics and "setpoint_deg" not in self.metrics["course_keeping"]:
+            self.setpoint_schedule()  # a set point the metrics cannot read from the events: refused now
         if self.steering is not None and self.steering.component is not None:
             if self.steering.component not in self.components:
                 raise ValueError(f"steering.component {self.steering.component!r} is not a component "
@@ -344,6 +346,44 @@ class Scenario(Strict):
                 raise ValueError(f"event at time {event.time} is before start_time or at/after stop_time "
                                  f"([{self.start_time}, {self.stop_time})): it would never be applied")
         return self
+
+    def setpoint_schedule(self) -> tuple[Optional[str], list[tuple[float, float]]]:
+        """The heading set point the scenario's events give: ('component.variable',
+        [(time [s], value [rad]), ...] in time order) from the timed events setting a
+        variable whose name contains 'setpoint' (our autopilot's ``heading_setpoint``, a
+        third party's ``psi_setpoint_deg``); (None, []) when no event sets one. Refused
+        (ValueError naming the event) when it cannot be read: several such variables, a
+        conditional event setting one (its time is known only during the run), or a
+        plain number (it is in the variable's own unit, which only the FMU knows)."""
+        from ..errors import UnitError
+        from . import units
+        targets = {d for ev in self.events for d in ev.set if "setpoint" in d.partition(".")[2].lower()}
+        fix = "; or set metrics.course_keeping.setpoint_deg"
+        if len(targets) > 1:
+            raise ValueError(f"metrics.course_keeping: the events set {len(targets)} set points "
+                             f"({', '.join(sorted(targets))}): which one the heading follows is unclear{fix}")
+        if not targets:
+            return None, []
+        target, = targets
+        schedule = []
+        for i, ev in enumerate(self.events):
+            if target not in ev.set:
+                continue
+            value = ev.set[target]
+            where = f"events[{i}].set.{target}"
+            if ev.time is None:
+                raise ValueError(f"metrics.course_keeping: {where} is set by a conditional event, so the set "
+                                 f"point's time is not known before the run{fix}")
+            if not isinstance(value, Quantity):
+                raise ValueError(f"metrics.course_keeping: {where} = {value!r} is a plain number, in the "
+                                 f"variable's own unit, which the metrics cannot know: give it with a unit "
+                                 f"({{ value = {value!r}, unit = \"deg\" }}){fix}")
+            try:
+                rad = units.conversion(value.unit, {}, "rad", {}, where)(value.value)
+            except UnitError as error:
+                raise ValueError(f"metrics.course_keeping: {error}") from None
+            schedule.append((float(ev.time), float(rad)))
+        return target, sorted(schedule, key=lambda p: p[0])
 
     def _check_decimated_steering(self) -> None:
         """course_keeping's J (eq. 40, the held order at each steering instant) and its
