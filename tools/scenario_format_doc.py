@@ -155,8 +155,12 @@ KEYS = {
 METRIC_KEY_TEXT = {
     "heading": "logged column of the heading", "rudder": "logged column of the rudder order",
     "north": "logged column of the north position", "east": "logged column of the east position",
-    "yaw_rate": "logged column of the yaw rate", "setpoint_deg": "heading set point, deg",
-    "change_time": "time of the course change, s", "length": "ship length, m (for lengths in L)",
+    "yaw_rate": "logged column of the yaw rate",
+    "setpoint_deg": "heading set point, deg (default: from the timed events on the set-point input, "
+                    "docs/master.md)",
+    "updates": "logged column of the autopilot's update counter: the steering instants are the rows where "
+               "it changed (docs/master.md)",
+    "change_time": "time of the course change, s (default: the first set-point event's time)", "length": "ship length, m (for lengths in L)",
     "execute_time": "time the rudder is put over, s", "angle_deg": "zig-zag angle, deg",
     "release_time": "time the rudder is released, s",
 }
@@ -216,8 +220,13 @@ def problems() -> list:
     expected = {f"{model.__name__}.{key}" for _, model, _ in SECTIONS for key in model_keys(model)}
     missing = sorted(expected - KEYS.keys())
     stale = sorted(KEYS.keys() - expected)
+    metric_keys = {key for k in METRIC_KINDS.values() for key in k.required | k.optional}
     return [f"undocumented key {k} (add it to KEYS in tools/scenario_format_doc.py)" for k in missing] + \
-           [f"stale entry {k} in KEYS: the models have no such key" for k in stale]
+           [f"stale entry {k} in KEYS: the models have no such key" for k in stale] + \
+           [f"undocumented metric key {k} (add it to METRIC_KEY_TEXT in tools/scenario_format_doc.py)"
+            for k in sorted(metric_keys - METRIC_KEY_TEXT.keys())] + \
+           [f"stale entry {k} in METRIC_KEY_TEXT: no metric kind has such a key"
+            for k in sorted(METRIC_KEY_TEXT.keys() - metric_keys)]
 
 
 def _cell(text: str) -> str:

@@ -41,3 +41,10 @@ def test_the_document_shows_types_and_defaults_from_the_models():
     assert "| `stop_time` | number | required |" in text
     assert "| `decimation` | integer | `1` |" in text
     assert "| `course_keeping` | `heading`, `rudder` |" in text
+
+
+def test_a_metric_key_without_a_meaning_is_reported_undocumented(monkeypatch):
+    monkeypatch.setattr(doc, "METRIC_KEY_TEXT", {k: v for k, v in doc.METRIC_KEY_TEXT.items() if k != "updates"})
+    assert doc.problems() == [
+        "undocumented metric key updates (add it to METRIC_KEY_TEXT in tools/scenario_format_doc.py)"]
+    assert "(undocumented)" not in doc.OUT.read_text()
