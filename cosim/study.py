@@ -14,13 +14,27 @@ from .core.metric_kinds import HEADLINE
 from .core.recorder import read_csv
 from .core.scenario import Scenario
 from .core.simulation import Simulation
-from .errors import ScenarioError
+from .errors import ScenarioError, SimulationError
 
 
 class StudyReport(list):
     """The lines a study prints; ``compare_failed`` is True when a ``[compare]`` signal of
     a variant left the tube (``nfad run`` exits 1 then, as ``nfad compare`` does)."""
     compare_failed: bool = False
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a study: which variant was running (``label``, its ``sim`` with the
+    partial CSV) and which had finished (``done``, their folders complete)."""
+
+    def __init__(self, label: str, sim: Simulation, done: list):
+        super().__init__(label)
+        self.label, self.sim, self.done = label, sim, done
+
+
+def _without(problem: str, source) -> str:
+    """A problem's text without the file in front (it is put back by ScenarioError)."""
+    return problem[len(source) + 2:] if source and problem.startswith(f"{source}: ") else problem
 
 
 def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> StudyReport:
@@ -32,7 +46,16 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
     rows, runs, lines, cases, results_of = [], [], StudyReport(), [], []
     for variant, case in zip(scenario.variants, variant_cases):
         sim = Simulation(case, fmus=fmus, out=out / case.name)
-        sim.run(progress=progress(variant.label, case.ticks) if progress else None)
+        try:
+            sim.run(progress=progress(variant.label, case.ticks) if progress else None)
+        except KeyboardInterrupt:
+            raise StudyInterrupted(variant.label, sim, [v.label for v, _ in runs]) from None
+        except ScenarioError as error:  # an FMU refused a value: name the variant that set it
+            source = error.source or (str(scenario.source) if scenario.source else None)
+            raise ScenarioError([f"variant {variant.label!r}: {_without(p, source)}" for p in error.problems],
+                                source) from None
+        except SimulationError as error:
+            raise SimulationError(f"variant {variant.label!r}: {error}") from None
         columns = read_csv(sim.result_csv)
         results, _ = evaluate_run(case, columns, sim.out)
         row = {"case": variant.label, "wall_time_s": round(sim.metadata["wall_time_s"], 2)}

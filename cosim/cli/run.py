@@ -250,6 +250,14 @@ def _run_study(sim, args) -> int:
     try:
         lines = study.run_study(sim.scenario, sim.fmus, sim.out, progress=progress,
                                 plots=not args.no_plots)
+    except study.StudyInterrupted as stop:
+        for done in bars:
+            done()
+        bars.clear()
+        finished = f"finished variants (complete): {', '.join(map(repr, stop.done))}; " if stop.done else ""
+        print(f"interrupted in variant {stop.label!r} at t = {stop.sim.time:g} s; {finished}partial results: "
+              f"{stop.sim.result_csv}; all in {sim.out}/ (no table: the study did not finish)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     finally:
         for done in bars:
             done()
