@@ -160,7 +160,8 @@ METRIC_KEY_TEXT = {
                     "docs/master.md)",
     "updates": "logged column of the autopilot's update counter: the steering instants are the rows where "
                "it changed (docs/master.md)",
-    "change_time": "time of the course change, s (default: the first set-point event's time)", "length": "ship length, m (for lengths in L)",
+    "change_time": "time of the course change, s (default: the first set-point event's time)",
+    "length": "ship length, m (for lengths in L)",
     "execute_time": "time the rudder is put over, s", "angle_deg": "zig-zag angle, deg",
     "release_time": "time the rudder is released, s",
 }
