@@ -53,3 +53,21 @@ def test_a_variant_logging_the_compared_column_in_deg_is_compared_in_the_referen
     assert code == 0, out + err
     line, = [ln for ln in out.splitlines() if ln.startswith("  b: heading:")]
     assert "inside the tube" in line and line.endswith(" rad")
+
+
+def test_ctrl_c_during_a_study_says_where_the_partial_results_are_and_exits_130(tmp_path, fmus_dir, capsys,
+                                                                                  monkeypatch):
+    from cosim.cli import run as run_module
+
+    def progress_bar(total, quiet, desc=None):
+        def update(*_):
+            if desc == "b":
+                raise KeyboardInterrupt
+        return update, lambda: None
+    monkeypatch.setattr(run_module, "progress_bar", progress_bar)
+    out = tmp_path / "out"
+    code, _, err = run(capsys, study(tmp_path, k_of_b=0.2), out, fmus_dir)
+    assert code == 130, err
+    assert "interrupted in variant 'b'" in err and "finished variants (complete): 'a'" in err
+    assert str(out / "ship_alone_b" / "ship_alone_b.csv") in err
+    assert (out / "ship_alone_b" / "ship_alone_b.csv").exists()
