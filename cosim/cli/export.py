@@ -49,7 +49,8 @@ def add_parsers(sub, root: Path) -> None:
                                                   "(inputs, reference results, options, README) and validate it")
     p.add_argument("--out", type=Path, default=root / "cross-check", help="the vendor repository folder "
                                                                           "(default cross-check/)")
-    p.add_argument("--fmus", type=Path, default=None, help="folder of the built FMUs (default fmus/)")
+    p.add_argument("--fmus", type=Path, default=None,
+                   help="folder of the built FMUs (default: $NFAD_FMUS, else ./fmus, else the project's fmus/)")
     p.add_argument("--model", action="append", choices=list(CASES), help="only this FMU (repeat)")
     p.add_argument("--tool", default=None, help="Tool_ID folder (default: from the FMU's generationTool)")
     p.add_argument("--tool-version", default=None, help="Tool_Version folder (default: from generationTool)")
@@ -67,6 +68,7 @@ def _also_unsaid(write, logging: bool):
             skipped.append(f"logging ({len(scenario.logging.columns())} columns): SSP has no logging; "
                            f"`nfad run` of the archive logs every output as component.variable")
         if scenario.metrics:
+            skipped = [item for item in skipped if not item.startswith("metrics")]  # said once, with the fix
             skipped.append(f"metrics ({', '.join(scenario.metrics)}): not part of the format; `nfad run` of it "
                            f"takes them from the scenario named {scenario.name!r} if it finds it "
                            f"(./scenarios, $NFAD_SCENARIOS, the project's) and their columns are logged")
@@ -82,7 +84,7 @@ def cmd_export_ssp(args) -> int:
 def cmd_export_osp(args) -> int:
     from ..interop import osp
     return run_export(args, _also_unsaid(osp.export, logging=False), "{name}_osp",
-                      hint=lambda structure: f"run it: nfad run {structure.parent}, or cosim run {structure.parent}")
+                      hint=lambda structure: f"run it: nfad run {structure.parent}")
 
 
 def _exposure(items):
@@ -96,8 +98,30 @@ def _exposure(items):
     return mapping
 
 
+def _refuse_overwriting_a_non_fmu(out) -> None:
+    """``--out`` naming an existing folder or a file that is not an FMU (a zip holding a
+    modelDescription.xml) is refused, as ``nfad run --out`` refuses a file: an earlier
+    container is replaced, anything else kept."""
+    import zipfile
+
+    from ..errors import ContainerError
+    if out is None or not Path(out).exists():
+        return
+    out = Path(out)
+    if out.is_dir():
+        raise ContainerError(f"--out {out}: is a folder; give the container's .fmu file name")
+    try:
+        with zipfile.ZipFile(out) as archive:
+            if "modelDescription.xml" in archive.namelist():
+                return
+    except (zipfile.BadZipFile, OSError):
+        pass
+    raise ContainerError(f"--out {out}: exists and is not an FMU: not overwritten (remove it or give another name)")
+
+
 def cmd_export_container(args) -> int:
     from ..errors import ContainerError
+    _refuse_overwriting_a_non_fmu(args.out)
     builder = args.builder or ("fmutool" if args.fmi == 3 else "fmpy")
     if builder == "fmpy" and args.fmi == 3:
         raise ContainerError("--fmi 3: fmpy's container_fmu writes FMI 2.0 containers only; "
@@ -121,7 +145,8 @@ def cmd_export_container(args) -> int:
 def cmd_export_cross_check(args) -> int:
     from ..errors import ScenarioError
     from ..interop import cross_check
-    fmus = args.fmus or Path.cwd() / "fmus"
+    from .common import fmus_folder
+    fmus = fmus_folder(args.fmus, Path.cwd() / "scenarios")  # as nfad run: --fmus, $NFAD_FMUS, ./fmus, the project's
     try:
         folders = cross_check.export(fmus, args.out, models=args.model, tool=args.tool,
                                      tool_version=args.tool_version)

@@ -465,7 +465,12 @@ def load(path, stop_time: Optional[float] = None, step: Optional[float] = None):
     if step is None:
         step = number(child(root, "BaseStepSize").text, f"{where}: BaseStepSize") \
             if child(root, "BaseStepSize") is not None else 0.1
-    name = re.sub(r"[^A-Za-z0-9_.-]", "_", base.name.removesuffix("_osp"))[:100] or "osp"
+    # named as the scenario it was exported from (export's comment), so that `nfad run` finds
+    # that scenario's metrics whatever the folder is called; else after the folder
+    exported = re.search(r"<!-- scenario '([A-Za-z0-9_.-]{1,100})': .*\(exported by cosim\.interop\.osp\) -->",
+                         structure.read_text(errors="replace")[:4096])
+    name = exported.group(1) if exported else \
+        re.sub(r"[^A-Za-z0-9_.-]", "_", base.name.removesuffix("_osp"))[:100] or "osp"
     data = {"name": name if name not in (".", "..") else "osp", "start_time": start, "stop_time": stop_time,
             "step": step, "output_visibility": "communication_point",  # libcosim's multi-rate semantics
             "components": {}, "connections": [],

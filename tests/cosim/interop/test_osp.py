@@ -204,7 +204,8 @@ def test_cli_exports_and_runs_an_osp_configuration(fmus, tmp_path):
     assert (folder / "OspSystemStructure.xml").is_file() and (folder / "LogConfig.xml").is_file()
     assert cli.main(["run", str(folder / "OspSystemStructure.xml"), "--out", str(tmp_path / "a"), "-q", "--no-plots"]) == 0
     assert cli.main(["run", str(folder), "--out", str(tmp_path / "b"), "-q", "--no-plots"]) == 0
-    a, b = read_csv(tmp_path / "a" / "short.csv"), read_csv(tmp_path / "b" / "short.csv")
+    # named after the scenario exported (course_change), not the file or the folder
+    a, b = read_csv(tmp_path / "a" / "course_change.csv"), read_csv(tmp_path / "b" / "course_change.csv")
     assert len(a["time"]) == 501 and np.array_equal(a["ship.heading"], b["ship.heading"])
     assert cli.main(["export-osp", "steering_step", "--variant", "9 s", "--fmus", str(fmus),
                      "--out", str(tmp_path / "x")]) == 2
