@@ -14,19 +14,48 @@ from .core.metric_kinds import HEADLINE
 from .core.recorder import read_csv
 from .core.scenario import Scenario
 from .core.simulation import Simulation
-from .errors import ScenarioError
+from .errors import ScenarioError, SimulationError
 
 
-def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> list[str]:
+class StudyReport(list):
+    """The lines a study prints; ``compare_failed`` is True when a ``[compare]`` signal of
+    a variant left the tube (``nfad run`` exits 1 then, as ``nfad compare`` does)."""
+    compare_failed: bool = False
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a study: which variant was running (``label``, its ``sim`` with the
+    partial CSV) and which had finished (``done``, their folders complete)."""
+
+    def __init__(self, label: str, sim: Simulation, done: list):
+        super().__init__(label)
+        self.label, self.sim, self.done = label, sim, done
+
+
+def _without(problem: str, source) -> str:
+    """A problem's text without the file in front (it is put back by ScenarioError)."""
+    return problem[len(source) + 2:] if source and problem.startswith(f"{source}: ") else problem
+
+
+def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = True) -> StudyReport:
     """Run every variant of the scenario; write a table (CSV and Markdown) and plots."""
     _check_figures(scenario)
+    variant_cases = [scenario.with_variant(v) for v in scenario.variants]  # every variant checked before any runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, runs, lines, cases, results_of = [], [], [], [], []
-    for variant in scenario.variants:
-        case = scenario.with_variant(variant)
+    rows, runs, lines, cases, results_of = [], [], StudyReport(), [], []
+    for variant, case in zip(scenario.variants, variant_cases):
         sim = Simulation(case, fmus=fmus, out=out / case.name)
-        sim.run(progress=progress(variant.label, case.ticks) if progress else None)
+        try:
+            sim.run(progress=progress(variant.label, case.ticks) if progress else None)
+        except KeyboardInterrupt:
+            raise StudyInterrupted(variant.label, sim, [v.label for v, _ in runs]) from None
+        except ScenarioError as error:  # an FMU refused a value: name the variant that set it
+            source = error.source or (str(scenario.source) if scenario.source else None)
+            raise ScenarioError([f"variant {variant.label!r}: {_without(p, source)}" for p in error.problems],
+                                source) from None
+        except SimulationError as error:
+            raise SimulationError(f"variant {variant.label!r}: {error}") from None
         columns = read_csv(sim.result_csv)
         results, _ = evaluate_run(case, columns, sim.out)
         row = {"case": variant.label, "wall_time_s": round(sim.metadata["wall_time_s"], 2)}
@@ -37,6 +66,7 @@ def run_study(scenario: Scenario, fmus, out: Path, progress=None, plots: bool = 
         results_of.append(results)
     if scenario.compare is not None:
         lines += _compare_variants(scenario, runs, rows)
+        lines.compare_failed = any(v is False for r in rows for k, v in r.items() if k.endswith("_in_tube"))
     keys = list(dict.fromkeys(k for r in rows for k in r))
     table_csv = out / f"{scenario.name}.table.csv"
     with table_csv.open("w", newline="") as f:
@@ -69,7 +99,9 @@ def _compare_variants(scenario: Scenario, runs: list, rows: list) -> list[str]:
             row[f"{signal}_max_deviation"] = result["max_deviation"]
             row[f"{signal}_in_tube"] = bool(result["passed"])
             lines.append(f"  {variant.label}: {signal}: {'inside' if result['passed'] else 'OUTSIDE'} the "
-                         f"tube, max deviation {result['max_deviation']:.3g}" + (f" {unit}" if unit else ""))
+                         f"tube, max deviation {result['max_deviation']:.3g}" + (f" {unit}" if unit else "")
+                         + (f"; {int(result['n_nonfinite'])} point(s) NaN/inf where the reference is finite"
+                            if result["n_nonfinite"] else ""))
     return lines
 
 

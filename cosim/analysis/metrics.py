@@ -253,7 +253,7 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
       if it is outside at the end of the window (never settles).
     * ``heading_rms_deg``: time-weighted RMS of e over t >= ``after`` if given, else over
       t >= t_c + settling time (nan if it never settles; the whole run if there is no
-      change) [deg].
+      change), up to the next set-point change (the window's end) [deg].
     * ``steady_error_deg``: time-weighted mean of e over the last ``steady_fraction``
       (20 %) of the run [deg], signed (heading - setpoint).
 
@@ -362,8 +362,9 @@ def course_keeping(t, heading, rudder, setpoint, steering_times=None,
     else:
         t_from = t_c + settle if abs(delta) >= 1e-12 else float(t[0])
     ea = wrap_angle(psi - sp)
-    out["heading_rms_deg"] = (math.sqrt(_mean_from(t, ea ** 2, t_from)) * DEG_PER_RAD
-                              if math.isfinite(t_from) else NAN)
+    tr, er = t[:i_end], ea[:i_end]  # the window: up to the next set-point change
+    out["heading_rms_deg"] = (math.sqrt(_mean_from(tr, er ** 2, t_from)) * DEG_PER_RAD
+                              if math.isfinite(t_from) and tr.size >= 2 else NAN)
     out["steady_error_deg"] = _mean_from(
         t, ea, t[-1] - float(steady_fraction) * (t[-1] - t[0])) * DEG_PER_RAD
     return {k: float(v) for k, v in out.items()}
@@ -662,10 +663,13 @@ def tube_compare(t_ref, y_ref, t, y, abs_tol, rel_tol=0.0, time_tol=0.0):
     minimum of (y_ref - w) and the upper bound the maximum of (y_ref + w) over
     [t_i - time_tol, t_i + time_tol] (reference taken piecewise linear, clipped to its
     time range). A reference time outside the signal's time range has no value and
-    counts as a violation.
+    counts as a violation, and so does a NaN or infinite signal value where the reference
+    is finite (NaN compares False with every bound, so it is tested for explicitly).
 
     Returns ``passed`` (bool: no point outside the tube), ``max_deviation`` = max
-    |y(t_i) - y_ref(t_i)| (units of y, inf if a point has no value), ``max_excess`` = how
+    |y(t_i) - y_ref(t_i)| (units of y, inf if a point has no value or a non-finite
+    value where the reference is finite), ``n_nonfinite`` (reference points where the
+    signal is NaN/inf but the reference finite), ``max_excess`` = how
     far the worst point lies outside the tube (0 if passed), ``fraction_outside``
     (points outside / reference points), ``first_violation_time`` [s] (nan if passed),
     ``n_points``.
@@ -685,10 +689,11 @@ def tube_compare(t_ref, y_ref, t, y, abs_tol, rel_tol=0.0, time_tol=0.0):
         hi_t = np.clip(tr + tt, tr[0], tr[-1])
         low = _window_extreme(tr, low, lo_t, hi_t, np.minimum)
         up = _window_extreme(tr, up, lo_t, hi_t, np.maximum)
+    nonfinite = covered & ~np.isfinite(yi) & np.isfinite(yr)
     excess = np.maximum(low - yi, yi - up)
-    excess = np.where(covered, excess, np.inf)
+    excess = np.where(covered & ~nonfinite, excess, np.inf)
     bad = excess > 0.0
-    dev = np.where(covered, np.abs(yi - yr), np.inf)
+    dev = np.where(covered & ~nonfinite, np.abs(yi - yr), np.inf)
     return {
         "passed": bool(not np.any(bad)),
         "max_deviation": float(np.max(dev)),
@@ -696,4 +701,5 @@ def tube_compare(t_ref, y_ref, t, y, abs_tol, rel_tol=0.0, time_tol=0.0):
         "fraction_outside": float(np.count_nonzero(bad) / tr.size),
         "first_violation_time": float(tr[np.argmax(bad)]) if np.any(bad) else NAN,
         "n_points": float(tr.size),
+        "n_nonfinite": float(np.count_nonzero(nonfinite)),
     }

@@ -331,6 +331,12 @@ class Scenario(Strict):
         if self.compare is not None and self.compare.reference not in [v.label for v in self.variants]:
             raise ValueError(f"compare.reference {self.compare.reference!r} is not a variant label "
                              f"({[v.label for v in self.variants]})")
+        if self.compare is not None:
+            self._check_compare_signals()
+        if "course_keeping" in self.metrics and self.logging.decimation > 1:
+            self._check_decimated_steering()
+        if "course_keeping" in self.metrics and "setpoint_deg" not in self.metrics["course_keeping"]:
+            self.setpoint_schedule()  # a set point the metrics cannot read from the events: refused now
         if self.steering is not None and self.steering.component is not None:
             if self.steering.component not in self.components:
                 raise ValueError(f"steering.component {self.steering.component!r} is not a component "
@@ -340,6 +346,82 @@ class Scenario(Strict):
                 raise ValueError(f"event at time {event.time} is before start_time or at/after stop_time "
                                  f"([{self.start_time}, {self.stop_time})): it would never be applied")
         return self
+
+    def setpoint_schedule(self) -> tuple[Optional[str], list[tuple[float, float]]]:
+        """The heading set point the scenario's events give: ('component.variable',
+        [(time [s], value [rad]), ...] in time order) from the timed events setting a
+        variable whose name contains 'setpoint' (our autopilot's ``heading_setpoint``, a
+        third party's ``psi_setpoint_deg``); (None, []) when no event sets one. Refused
+        (ValueError naming the event) when it cannot be read: several such variables, a
+        conditional event setting one (its time is known only during the run), or a
+        plain number (it is in the variable's own unit, which only the FMU knows)."""
+        from ..errors import UnitError
+        from . import units
+        targets = {d for ev in self.events for d in ev.set if "setpoint" in d.partition(".")[2].lower()}
+        fix = "; or set metrics.course_keeping.setpoint_deg"
+        if len(targets) > 1:
+            raise ValueError(f"metrics.course_keeping: the events set {len(targets)} set points "
+                             f"({', '.join(sorted(targets))}): which one the heading follows is unclear{fix}")
+        if not targets:
+            return None, []
+        target, = targets
+        schedule = []
+        for i, ev in enumerate(self.events):
+            if target not in ev.set:
+                continue
+            value = ev.set[target]
+            where = f"events[{i}].set.{target}"
+            if ev.time is None:
+                raise ValueError(f"metrics.course_keeping: {where} is set by a conditional event, so the set "
+                                 f"point's time is not known before the run{fix}")
+            if not isinstance(value, Quantity):
+                raise ValueError(f"metrics.course_keeping: {where} = {value!r} is a plain number, in the "
+                                 f"variable's own unit, which the metrics cannot know: give it with a unit "
+                                 f"({{ value = {value!r}, unit = \"deg\" }}){fix}")
+            try:
+                rad = units.conversion(value.unit, {}, "rad", {}, where)(value.value)
+            except UnitError as error:
+                raise ValueError(f"metrics.course_keeping: {error}") from None
+            schedule.append((float(ev.time), float(rad)))
+        return target, sorted(schedule, key=lambda p: p[0])
+
+    def _check_decimated_steering(self) -> None:
+        """course_keeping's J (eq. 40, the held order at each steering instant) and its
+        rudder integral (held between rows) are exact only when the logged rows include
+        every steering instant t0 + k * steering.step: with ``logging.decimation`` > 1
+        the steering step must be a whole number of logged intervals (decimation *
+        step). Measured on course_change with decimation 100 (10 s rows, 8 s steering):
+        J 4228 instead of 4246 deg^2, the integral +22 %."""
+        d, step = self.logging.decimation, self.step
+        steering = self.steering.step if self.steering is not None else 0.0
+        per_row = d * step
+        ratio = steering / per_row if steering > 0.0 else 0.0
+        if steering > 0.0 and abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1:
+            return
+        steps = round(steering / step) if steering > 0.0 else 0
+        divisors = [k for k in range(1, steps + 1) if steps % k == 0] if 0 < steps <= 100000 else []
+        shown = ", ".join(map(str, divisors[:12])) + (", ..." if len(divisors) > 12 else "")
+        raise ValueError(
+            f"logging.decimation = {d}: the logged rows (every {per_row:g} s) do not include every "
+            + (f"steering instant (steering.step = {steering:g} s)" if steering > 0.0 else
+               "steering instant (no [steering] step: the instants are the rudder's changes)")
+            + ", so metrics.course_keeping (J, steering operations, the rudder integral) would be "
+            "wrong; use logging.decimation = 1"
+            + (f" or one that divides steering.step / step = {steps} ({shown})" if divisors else ""))
+
+    def _check_compare_signals(self) -> None:
+        """Every ``compare.signals`` entry is a column every variant logs (checked before
+        anything runs: a misspelt column would otherwise fail after all the runs)."""
+        from .model_description import close_names
+        for i, signal in enumerate(self.compare.signals):
+            for variant in self.variants:
+                logged = [c for c, _, _ in (variant.logging or self.logging).columns()]
+                if signal not in logged:
+                    close = close_names(signal, logged)
+                    hint = (f"; did you mean {' or '.join(map(repr, close))}?" if close else
+                            f" (logged: {', '.join(logged) or 'only time'})")
+                    raise ValueError(f"compare.signals[{i}]: {signal!r} is not a column logged by the variant "
+                                     f"{variant.label!r}{hint}")
 
     def with_variant(self, variant: "Variant") -> "Scenario":
         """This scenario with one variant's changes applied (validated again)."""

@@ -234,3 +234,36 @@ def test_logging_columns_are_unique_and_not_time(variables):
     data["logging"] = {"variables": variables}
     with pytest.raises(ScenarioError):
         build_scenario(data)
+
+
+def test_a_compare_signal_a_variant_does_not_log_is_refused_naming_its_index_and_the_close_column():
+    data = ship_alone_dict()
+    data["variants"] = [{"label": "a"}, {"label": "b", "logging": {"variables": ["ship.heading"]}}]
+    data["compare"] = {"reference": "a", "signals": ["ship.heading", "ship.yaw_rat"], "abs_tol": 1e-6}
+    text = refused(data)
+    assert "compare.signals[1]" in text and "'ship.yaw_rat'" in text and "did you mean 'ship.yaw_rate'" in text
+    data["compare"]["signals"] = ["ship.heading", "ship.yaw_rate"]  # b logs no yaw rate
+    assert "variant 'b'" in refused(data)
+    data["compare"]["signals"] = ["ship.heading"]
+    scenario_mod.from_dict(data, SOURCE)
+
+
+@pytest.mark.parametrize("decimation", [7, 100])
+def test_course_keeping_with_logged_rows_that_miss_steering_instants_is_refused(decimation):
+    data = loop_dict()
+    data["logging"]["decimation"] = decimation
+    data["metrics"] = {"course_keeping": {"heading": "ship.heading", "rudder": "autopilot.rudder_order"}}
+    text = refused(data)
+    assert f"logging.decimation = {decimation}" in text and "metrics.course_keeping" in text
+    assert "steering.step = 8 s" in text and "(1, 2, 4, 5, 8, 10, 16, 20, 40, 80)" in text
+
+
+def test_course_keeping_with_logged_rows_at_every_steering_instant_is_accepted():
+    data = loop_dict()
+    data["metrics"] = {"course_keeping": {"heading": "ship.heading", "rudder": "autopilot.rudder_order"}}
+    for decimation in (1, 4, 80):
+        data["logging"]["decimation"] = decimation
+        scenario_mod.from_dict(data, SOURCE)
+    data["logging"]["decimation"] = 1000  # no course_keeping: any decimation
+    data["metrics"] = {}
+    scenario_mod.from_dict(data, SOURCE)
