@@ -154,12 +154,8 @@ def folder_state(folder: Path) -> dict:
 
 
 def _sha256(path: Path) -> str:
-    import hashlib
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
+    from ..core.model_description import sha256_of  # lazy: `nfad --help` stays light
+    return sha256_of(path)
 
 
 def _previous_files(folder: Path) -> dict:
