@@ -24,14 +24,6 @@ def _pending():
     return {} if registry is None else registry.pending
 
 
-@pytest.fixture
-def logs():
-    host.capture_logs()
-    host.MESSAGES.clear()
-    yield host.MESSAGES
-    host.restore_logs()
-
-
 def _ship(built_fmus, name, stop=None):
     ship = host.Instance(built_fmus["ShipPlant"], name)
     ship.slave.setupExperiment(startTime=0.0, stopTime=stop)

@@ -19,14 +19,6 @@ START = {"wave_model": "spectral", "wave_direction": math.radians(20.0), "headin
 H = 0.1
 
 
-@pytest.fixture
-def logs():
-    host.capture_logs()
-    host.MESSAGES.clear()
-    yield host.MESSAGES
-    host.restore_logs()
-
-
 def model_run(steps, change):
     d = Disturbances(**START)
     d.initialize(0.0)
