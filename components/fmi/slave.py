@@ -269,8 +269,8 @@ class _SlaveMethods:
         # time, then the end of the last step; a jump needs fmi2SetFMUstate). Refused as the
         # Reference-FMUs refuse it, but the instance stays usable; a host that sums its steps
         # drifts by far less than the tolerance (ecos: 5e-12 s over 30 000 steps).
-        if self._time is not None and abs(current_time - self._time) > max(1e-6 * step_size,
-                                                                            1e-12 * abs(self._time)):
+        now = self._time
+        if now is not None and abs(current_time - now) > 1e-6 * step_size + 1e-12 * abs(now):  # hot path: no max()
             self.log_error(f"{self.instance_name}: fmi2DoStep refused: currentCommunicationPoint "
                            f"{current_time!r} s, but the FMU's time is {self._time!r} s (the start time or the "
                            f"end of the last step; FMI 2.0 section 4.2.2); nothing changed")
