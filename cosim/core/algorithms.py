@@ -112,4 +112,40 @@ def gauss_seidel(coupling, system, time_of):
     return step
 
 
+def schedule(coupling, system) -> list:
+    """The calls of a base step at tick k, in the order the scheme's step(tick) makes
+    them, for cosim/core/batch.py: ("write" | "step" | "read", m, r, component, function),
+    each made when (k + r) % m == 0 (m = the component's multiple; "step" is its
+    doStep, of m h, or to the stop time for the last). tests/cosim/core/test_batch.py
+    checks that both give the same results to the bit, for every scheme and rate."""
+    order = list(system.order)
+    multiples = {name: system.multiples[name] for name in order}
+    after_step = system.scenario.output_visibility == "after_step"
+
+    def reads(name):  # a component's outputs become visible when its step ends (or at once)
+        m = multiples[name]
+        for read in coupling.reads(name):
+            yield ("read", m, 1, name, read)
+            if after_step and m > 1:
+                yield ("read", m, 0, name, read)
+    calls = []
+    if system.scenario.algorithm == "jacobi":
+        for name in order:
+            calls += [("write", multiples[name], 0, name, write) for write in coupling.writes(name)]
+        calls += [("step", multiples[name], 0, name, None) for name in order]
+        for name in order:
+            calls += list(reads(name))
+        return calls
+    for name in order:  # Gauss-Seidel
+        m = multiples[name]
+        calls += [("write", m, 0, name, write) for write in coupling.writes(name)]
+        calls.append(("step", m, 0, name, None))
+        if m == 1 or after_step:
+            calls += [("read", m, 0, name, read) for read in coupling.reads(name)]
+    for name in order:
+        if multiples[name] > 1:
+            calls += [("read", multiples[name], 1, name, read) for read in coupling.reads(name)]
+    return calls
+
+
 SCHEMES = {"jacobi": jacobi, "gauss_seidel": gauss_seidel}

@@ -50,6 +50,15 @@ def _raw(function):
     return CFUNCTYPE(c_int)(cast(function, c_void_p).value)
 
 
+def _c_call(vtype: str, function, component, vr, n: int, data):
+    """What cosim/core/batch.py needs to make a call itself: the type, the C function,
+    the component's address, the value references, their number and the values' array;
+    None if ``function`` is not a C function (then only the Python path can call it)."""
+    if not isinstance(function, _CFuncPtr):
+        return None
+    return (vtype, function, component.value, vr, n, data)
+
+
 # fmpy's logger proxy (which formats the FMU's printf-style messages) has ONE
 # process-wide Python target, the one registered last: anything else in the process
 # that registers its own (a test host, a script) redirects every FMU's messages. So a
@@ -116,6 +125,8 @@ class Instance:
         self.state = "instantiated"
         self._component = c_void_p(self.slave.component)
         self._do_step = _raw(self.slave._functions["fmi2DoStep"])
+        # for cosim/core/batch.py: fmi2DoStep's C function and the component (None if not C)
+        self.c_step = (self._do_step, self._component.value) if isinstance(self._do_step, _CFuncPtr) else None
 
     # ------------------------------------------------------------------ calls
     def _call(self, call: str, function, *args, getter: bool = False):
@@ -144,6 +155,11 @@ class Instance:
         if status > 1:
             self._failed("fmi2DoStep", status)
         self.time = time + step
+
+    def report_failure(self, call: str, status: int):
+        """Raise the FmuCallError of ``call`` having returned ``status`` (above Warning) at
+        ``self.time``, as a call made here would (cosim/core/batch.py's calls)."""
+        self._failed(call, status)
 
     def _failed(self, call: str, status: int):
         """Record what a status above Warning means for later calls, and raise. FMI 2.0
@@ -212,6 +228,7 @@ class Instance:
             status = function(component, vr, count, out)
             if status > 1:
                 self._failed(call, status)
+        fill.c_call = _c_call(vtype, function, component, vr, n, out)
         return fill
 
     def writer(self, vtype: str, refs: list, gather: Optional[Callable] = None, store=None) -> Callable:
@@ -245,6 +262,7 @@ class Instance:
             status = function(component, vr, count, buffer)
             if status > 1:
                 self._failed(call, status)
+        write_gathered.c_call = _c_call(vtype, function, component, vr, n, buffer)
         return write_gathered
 
     def close(self):

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Callable, Optional, Union
 
 from ..errors import FmuCallError, ScenarioError, SimulationError
-from . import algorithms, recorder
+from . import algorithms, batch, recorder
 from . import pacing as pacing_mod
 from . import scenario as scenario_mod
 from . import system as system_mod
@@ -82,8 +82,9 @@ class Coupling:
             refs.append(target.variable.value_reference)
         for (component, vtype), (sources, refs) in grouped.items():
             store = self.stores[vtype]
-            self._writes[component].append(
-                self.instances[component].writer(vtype, refs, _gatherer(sources), store))
+            write = self.instances[component].writer(vtype, refs, _gatherer(sources), store)
+            write.sources = sources  # (index, Conversion or None) or (None, _Sum) per value: for batch.py
+            self._writes[component].append(write)
 
     def refresh(self, component: str) -> None:
         for read in self._reads[component]:
@@ -114,6 +115,10 @@ class Coupling:
             vals.append(s.value)
         for (component, vtype), (refs, vals) in grouped.items():
             self.instances[component].set(vtype, refs, vals)
+
+    def location(self, endpoint: Endpoint) -> tuple:
+        """(FMI type, index into ``stores[type]``) of an observed endpoint's visible value."""
+        return endpoint.variable.type, self._index[_key(endpoint)]
 
     def reader(self, endpoints: list):
         """A function returning the visible values of ``endpoints`` (all observed) as a list."""
@@ -177,7 +182,12 @@ class _Sum:
         self.terms = terms  # (index into the store, Conversion or None)
 
     def __call__(self, store) -> float:
-        return sum(store[i] if convert is None else convert(store[i]) for i, convert in self.terms)
+        # 0.0 + each term in order (not sum(): Python 3.12's sum() of floats compensates
+        # rounding, which cosim/core/_batch.c does not; this is the same on every version)
+        total = 0.0
+        for i, convert in self.terms:
+            total += store[i] if convert is None else convert(store[i])
+        return total
 
 
 def observed_variables(system) -> dict:
@@ -221,6 +231,8 @@ class Simulation:
         self._started = None
         self._scheme = algorithms.SCHEMES[self.scenario.algorithm]
         self._advance = None  # step(tick) of the scheme, made at initialization
+        self._batch = None  # the compiled path (cosim/core/batch.py), if this run can take it
+        self.stepping = "python"  # which path the base steps take (the metadata's "stepping")
         self._ticks = self.system.ticks
         self._events = dict(self.system.events)
         self._armed = 0  # index of the next conditional event (they fire in sequence)
@@ -275,6 +287,12 @@ class Simulation:
             self._logged = self.coupling.reader(self.system.logged)  # logged endpoints are all observed
             self._conversions = [(i, c) for i, (_, c) in enumerate(self.system.columns) if not c.identity]
             self._record(final=False)
+            why_not = batch.unsupported(self)
+            if why_not is None:
+                self._batch = batch.build(self, algorithms.schedule(self.coupling, self.system))
+                self.stepping = "compiled"
+            else:
+                self.stepping = f"python ({why_not})"
         except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
             if isinstance(error, FmuCallError) and error.call != "fmi2Instantiate":
@@ -301,18 +319,35 @@ class Simulation:
 
     def step(self) -> None:
         """Advance one base step."""
+        self._steps(1)
+
+    def _steps(self, limit: int) -> None:
+        """Advance up to ``limit`` base steps, never past the next event (conditional
+        events armed: one step, as they are looked at every communication point)."""
         tick = self.tick
         if tick >= self._ticks:
             raise SimulationError(f"{self.scenario.name}: already at the stop time")
         try:
             if tick in self._events:
                 self.coupling.apply(self._events.pop(tick))
+            n = 1
             if self._armed < len(self.system.triggers):
                 self._check_triggers()
-            self._advance(tick)
-            self.tick = tick = tick + 1
-            if self._recorder is not None and (tick % self._recorder.decimation == 0 or tick == self._ticks):
-                self._record(final=tick == self._ticks)
+            elif limit > 1:
+                n = min(limit, min((e for e in self._events if e > tick), default=self._ticks) - tick)
+            if self._batch is not None:
+                self.tick, rows, failure = self._batch.run(tick, n)
+                for row in rows:
+                    self._record_row(*row)
+                if failure is not None:
+                    failure()
+                return
+            recording = self._recorder is not None
+            for _ in range(n):
+                self._advance(tick)
+                self.tick = tick = tick + 1
+                if recording and (tick % self._recorder.decimation == 0 or tick == self._ticks):
+                    self._record(final=tick == self._ticks)
         except BaseException as error:  # noqa: BLE001 - Ctrl-C too: the FMUs are closed, the metadata written
             self._fail(error)
             raise self._as_simulation_error(error) from None
@@ -341,10 +376,13 @@ class Simulation:
             paced = self.pacing
             if paced is not None:
                 paced.start(self)
+            # paced: one base step at a time (the pacer waits after each); else batches
+            # of up to batch.BATCH base steps, Ctrl-C and progress seen between them
+            limit = 1 if paced is not None else batch.BATCH
             while not self.finished:
                 if interrupted:
                     raise KeyboardInterrupt
-                self.step()
+                self._steps(limit)
                 if paced is not None and not paced.after_step(self):
                     break  # stopped by the pacer (a live run's Stop): close() says 'stopped'
                 if progress is not None:
@@ -408,11 +446,14 @@ class Simulation:
 
     def _record(self, final: bool) -> None:
         if final or self.tick % self._recorder.decimation == 0:
-            values = self._logged()
-            if self._conversions:
-                for i, convert in self._conversions:
-                    values[i] = convert(values[i])
-            self._recorder.record(self.time_of(self.tick), values)
+            self._record_row(self.tick, self._logged())
+
+    def _record_row(self, tick: int, values: list) -> None:
+        """The CSV row of ``tick``: the logged visible values, converted to the logging units."""
+        if self._conversions:
+            for i, convert in self._conversions:
+                values[i] = convert(values[i])
+        self._recorder.record(self.time_of(tick), values)
 
     def _fail(self, error: BaseException) -> None:
         status = "interrupted" if isinstance(error, KeyboardInterrupt) else "failed"
@@ -458,6 +499,7 @@ class Simulation:
             "stop_time": sc.stop_time,
             "base_step": sc.step,
             "algorithm": sc.algorithm,
+            "stepping": self.stepping,
             "order": self.system.order,
             "steering_step": sc.steering.step if sc.steering else None,
             "seeds": seeds,

@@ -67,6 +67,11 @@ def test_stepwise_api_time(fmus_dir, tmp_path):
 
 
 def test_the_last_do_step_ends_exactly_at_the_stop_time(fmus_dir, tmp_path, monkeypatch):
+    # the compiled path: each instance's time after its last doStep (t + h, computed there)
+    sim = simulation.run(build_scenario(ship_alone_dict(stop_time=300.0)), fmus=fmus_dir, out=tmp_path / "c")
+    assert sim.stepping == "compiled" and sim.instances["ship"].time == 300.0
+    # the Python path: the doStep calls themselves
+    monkeypatch.setenv("NFAD_PYTHON_STEPS", "1")
     calls = []
     original = simulation.Instance.do_step
 
