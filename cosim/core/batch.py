@@ -62,6 +62,11 @@ class Batch:
         self._rows, self._row_ticks = rows, row_ticks
         self._keep = keep
 
+    def ready(self) -> bool:
+        """Every instance stepping: otherwise (an instance that failed, a closed run) the
+        Python path makes the call, i.e. refuses it as FMI 2.0 2.1.3 requires."""
+        return all(instance.state == "stepping" for instance in self._instances)
+
     def run(self, tick: int, n: int):
         """Advance up to ``n`` base steps from ``tick``: returns the tick reached, the rows
         of the ticks recorded on the way ([(tick, values)]) and None, or a function that

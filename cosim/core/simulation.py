@@ -333,9 +333,9 @@ class Simulation:
             n = 1
             if self._armed < len(self.system.triggers):
                 self._check_triggers()
-            elif limit > 1:
-                n = min(limit, min((e for e in self._events if e > tick), default=self._ticks) - tick)
-            if self._batch is not None:
+            elif limit > 1:  # batches end at multiples of limit (progress sees those ticks) and before events
+                n = min(limit - tick % limit, min((e for e in self._events if e > tick), default=self._ticks) - tick)
+            if self._batch is not None and self._batch.ready():
                 self.tick, rows, failure = self._batch.run(tick, n)
                 for row in rows:
                     self._record_row(*row)
