@@ -9,8 +9,9 @@ party's are treated exactly the same way. One folder per concept; imports point 
               (conversions), ``scenario`` (the file, validated), ``metric_kinds`` (the keys
               of ``[metrics]``), ``system`` (the scenario checked against the FMUs),
               ``instance`` (one FMU, FMI's state rules), ``algorithms`` (how time
-              advances), ``recorder`` (the CSV, written and read back), ``simulation`` (the Python API; it holds the
-              coupling). Imports only ``errors``.
+              advances), ``batch`` (the same steps, many per call, in compiled code:
+              ``_batch.c``), ``recorder`` (the CSV, written and read back), ``simulation``
+              (the Python API; it holds the coupling). Imports only ``errors``.
 ``analysis``  a result CSV (read by ``core.recorder.read_csv``) -> ``metrics`` (paper and
               ITTC measures), ``evaluate`` (the scenario's metrics, ``metrics.json``),
               ``plots``, ``tables``. No FMI.

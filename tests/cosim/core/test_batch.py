@@ -11,9 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim.core import batch
+from cosim.core import batch, simulation
 from cosim.core import scenario as scenario_mod
-from cosim.core import simulation
 from cosim.errors import SimulationError
 from tests.support.scenarios import build_scenario, loop_dict, pid_ship, ship_alone_dict
 
