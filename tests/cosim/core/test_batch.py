@@ -7,16 +7,15 @@ from __future__ import annotations
 
 import contextlib
 import os
-from pathlib import Path
 
 import pytest
 
 from cosim.core import batch, simulation
 from cosim.core import scenario as scenario_mod
 from cosim.errors import SimulationError
+from tests.support import REPO
 from tests.support.scenarios import build_scenario, loop_dict, pid_ship, ship_alone_dict
 
-REPO = Path(__file__).resolve().parents[3]
 SCENARIOS = sorted(p.stem for p in (REPO / "scenarios").glob("*.toml"))
 
 
