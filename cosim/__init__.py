@@ -10,7 +10,7 @@ party's are treated exactly the same way. One folder per concept; imports point 
               of ``[metrics]``), ``system`` (the scenario checked against the FMUs),
               ``instance`` (one FMU, FMI's state rules), ``algorithms`` (how time
               advances), ``batch`` (the same steps, many per call, in compiled code:
-              ``_batch.c``), ``recorder`` (the CSV, written and read back), ``simulation``
+              ``native_batch.c``), ``recorder`` (the CSV, written and read back), ``simulation``
               (the Python API; it holds the coupling). Imports only ``errors``.
 ``analysis``  a result CSV (read by ``core.recorder.read_csv``) -> ``metrics`` (paper and
               ITTC measures), ``evaluate`` (the scenario's metrics, ``metrics.json``),

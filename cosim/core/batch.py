@@ -1,4 +1,4 @@
-"""Many base steps in one call into compiled code (cosim/core/_batch.c).
+"""Many base steps in one call into compiled code (cosim/core/native_batch.c).
 
 Each base step of the Python path (cosim/core/algorithms.py) is a handful of FMI calls,
 each through a Python closure and ctypes: about 0.7-1 us of Python per call on top of
@@ -25,10 +25,10 @@ import os
 from typing import Optional
 
 try:
-    from . import _batch
+    from . import native_batch as _native
 except ImportError:  # not compiled (no C compiler at install time): the Python path runs
-    _batch = None
-AVAILABLE = _batch is not None
+    _native = None
+AVAILABLE = _native is not None
 
 # base steps per call: the rows of a batch reach the CSV when it returns (a killed
 # process loses at most these on top of the recorder's own flushing), Ctrl-C and a
@@ -95,8 +95,8 @@ class Batch:
 
 def unsupported(sim) -> Optional[str]:
     """Why ``sim`` (initialized) cannot take the compiled path, or None."""
-    if _batch is None:
-        return "the compiled stepping (cosim.core._batch) is not built"
+    if _native is None:
+        return "the compiled stepping (cosim.core.native_batch) is not built"
     if os.environ.get(ENV_PYTHON, "") not in ("", "0"):
         return f"{ENV_PYTHON} is set"
     coupling = sim.coupling
@@ -129,16 +129,16 @@ def build(sim, schedule: list) -> Batch:
         instance = coupling.instances[name]
         if what == "step":
             step_function, component = instance.c_step
-            ops.append((_batch.STEP, m, r, position[name], _address(step_function), component, 0, 0, 0, 0, 0))
+            ops.append((_native.STEP, m, r, position[name], _address(step_function), component, 0, 0, 0, 0, 0))
             errors.append((_CALLS[("step", None)], instance))
             continue
         vtype, c_function, component, vr, n, data = function.c_call
         if what == "read":
-            kind = _batch.GET_REAL if vtype == "Real" else _batch.GET_INT
+            kind = _native.GET_REAL if vtype == "Real" else _native.GET_INT
             ops.append((kind, m, r, position[name], _address(c_function), component, ctypes.addressof(vr), n,
                         ctypes.addressof(data), 0, 0))
         else:
-            kind = _batch.SET_REAL if vtype == "Real" else _batch.SET_INT
+            kind = _native.SET_REAL if vtype == "Real" else _native.SET_INT
             ops.append((kind, m, r, position[name], _address(c_function), component, ctypes.addressof(vr), n,
                         ctypes.addressof(data), len(gathers), _KINDS[vtype]))
             for index, convert in function.sources:
@@ -153,22 +153,22 @@ def build(sim, schedule: list) -> Batch:
     sc = sim.scenario
     times = (float(sc.start_time), float(sc.step), float(sc.stop_time), int(system.ticks),
              int(sc.logging.decimation), len(names))
-    plan = _batch.Plan(ops, gathers, terms, columns, stores, (ctypes.addressof(rows), ctypes.addressof(row_ticks),
+    plan = _native.Plan(ops, gathers, terms, columns, stores, (ctypes.addressof(rows), ctypes.addressof(row_ticks),
                                                               BATCH), times, (rows, row_ticks, coupling.stores))
     return Batch(plan, errors, [coupling.instances[name] for name in names], columns, rows, row_ticks,
                  (ops, coupling))
 
 
 def _gather(index, convert, terms: list) -> tuple:
-    """One target value: (kind, index, count, factor, offset) of _batch.c's Gather."""
+    """One target value: (kind, index, count, factor, offset) of native_batch.c's Gather."""
     if index is not None:
         if convert is None:
-            return (_batch.COPY, index, 0, 1.0, 0.0)
-        return (_batch.CONVERT, index, 0, float(convert.factor), float(convert.offset))
+            return (_native.COPY, index, 0, 1.0, 0.0)
+        return (_native.CONVERT, index, 0, float(convert.factor), float(convert.offset))
     first = len(terms)  # a summed connection: convert is its _Sum with the terms
     for term_index, term_convert in convert.terms:
         if term_convert is None:
             terms.append((term_index, 0, 1.0, 0.0))
         else:
             terms.append((term_index, 1, float(term_convert.factor), float(term_convert.offset)))
-    return (_batch.SUM, first, len(convert.terms), 0.0, 0.0)
+    return (_native.SUM, first, len(convert.terms), 0.0, 0.0)

@@ -183,7 +183,7 @@ class _Sum:
 
     def __call__(self, store) -> float:
         # 0.0 + each term in order (not sum(): Python 3.12's sum() of floats compensates
-        # rounding, which cosim/core/_batch.c does not; this is the same on every version)
+        # rounding, which cosim/core/native_batch.c does not; this is the same on every version)
         total = 0.0
         for i, convert in self.terms:
             total += store[i] if convert is None else convert(store[i])

@@ -1,4 +1,4 @@
-"""The compiled base steps (cosim/core/batch.py, _batch.c) give the Python path's results
+"""The compiled base steps (cosim/core/batch.py, native_batch.c) give the Python path's results
 (cosim/core/algorithms.py) to the bit: every scenario of the project, both coupling
 schemes, both output visibilities, multi-rate, unit conversions and summed connections,
 failures inside a batch, events and conditional events between batches. And a run says

@@ -310,7 +310,7 @@ static PyMethodDef plan_methods[] = {
 
 static PyTypeObject PlanType = {
     PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "cosim.core._batch.Plan",
+    .tp_name = "cosim.core.native_batch.Plan",
     .tp_basicsize = sizeof(Plan),
     .tp_flags = Py_TPFLAGS_DEFAULT,
     .tp_doc = "A run's base-step operations, run many steps per call (cosim/core/batch.py)",
@@ -321,10 +321,10 @@ static PyTypeObject PlanType = {
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_batch", "The master's base steps in compiled code (cosim/core/batch.py).", -1, NULL,
+    PyModuleDef_HEAD_INIT, "native_batch", "The master's base steps in compiled code (cosim/core/batch.py).", -1, NULL,
 };
 
-PyMODINIT_FUNC PyInit__batch(void) {
+PyMODINIT_FUNC PyInit_native_batch(void) {
     if (PyType_Ready(&PlanType) < 0)
         return NULL;
     PyObject *m = PyModule_Create(&module);
