@@ -206,6 +206,15 @@ def main(argv=None) -> int:
             print(f"  {clock:4s}: " + "; ".join(f"{name} = {value:.2f}" for name, value in r.items())
                   + " (targets: ours/floor <= 1.5, ours/ecos <= 1.0)")
     figures["ratios"] = ratios
+    # issue 13's figures, measured on main when it was filed (same machine, CPU): 155 us per
+    # step logged, 115 us not logged; the target is 2x better
+    issue = {"ours": 155.0, "ours_quiet": 115.0}
+    against = {k: issue[k] / figures["us_per_step"][k]["cpu"]["mean"] for k in issue if k in figures["us_per_step"]}
+    if against:
+        figures["against_issue_13"] = against
+        print("  CPU against issue 13's figures (155 us logged, 115 us not logged per step): "
+              + "; ".join(f"{'logged' if k == 'ours' else 'not logged'} {v:.2f}x" for k, v in against.items())
+              + " faster (target 2x)")
     if args.json is not None:
         args.json.write_text(json.dumps(figures, indent=1) + "\n")
     return 0
