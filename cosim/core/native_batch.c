@@ -171,7 +171,7 @@ static int plan_init(Plan *self, PyObject *args, PyObject *kwds) {
     if (PyErr_Occurred())
         return -1;
     if (self->decimation < 1 || self->ticks < 1 || self->max_rows < 1 || self->n_instances < 1 ||
-        (self->n_columns && (!self->rows || !self->row_ticks)))
+        !self->rows || !self->row_ticks)
         return fail("its times or row buffer are not valid");
     self->instance_time = calloc(self->n_instances, sizeof(double));
     self->instance_stepped = calloc(self->n_instances, sizeof(int));
@@ -216,7 +216,7 @@ static PyObject *plan_run(Plan *self, PyObject *args) {
     }
     if (n > self->ticks - tick)
         n = self->ticks - tick;
-    if (self->n_columns && n > self->max_rows)
+    if (n > self->max_rows)
         n = self->max_rows;  /* at most one row per tick */
     long long done = 0, rows = 0;
     Py_ssize_t failed = -1;
@@ -274,7 +274,7 @@ static PyObject *plan_run(Plan *self, PyObject *args) {
         if (failed >= 0)
             break;
         long long next = k + 1;
-        if (self->n_columns && (next % self->decimation == 0 || next == self->ticks)) {
+        if (next % self->decimation == 0 || next == self->ticks) {  /* a row (the time alone if nothing is logged) */
             double *row = self->rows + rows * self->n_columns;
             for (Py_ssize_t c = 0; c < self->n_columns; c++)
                 row[c] = self->column_store[c] ? (double)self->ints[self->column_store[c]][self->columns[c]]

@@ -172,3 +172,11 @@ def test_stepping_on_after_a_failed_step_is_refused_as_fmi_requires(fmus, tmp_pa
         sim.run()
     with pytest.raises(SimulationError, match="refused"):
         sim.step()
+
+
+def test_a_run_that_logs_nothing_keeps_its_time_rows_on_both_paths(fmus, tmp_path):
+    data = ship_alone_dict(10.0)
+    data["logging"] = {"variables": [], "decimation": 10}
+    compiled, python = both(build_scenario(data), fmus, tmp_path)
+    assert_same(compiled, python)
+    assert compiled[1].decode().splitlines() == ["time"] + [repr(float(t)) for t in range(11)]
