@@ -180,3 +180,20 @@ def test_a_run_that_logs_nothing_keeps_its_time_rows_on_both_paths(fmus, tmp_pat
     compiled, python = both(build_scenario(data), fmus, tmp_path)
     assert_same(compiled, python)
     assert compiled[1].decode().splitlines() == ["time"] + [repr(float(t)) for t in range(11)]
+
+
+def test_a_multi_threaded_container_of_our_fmus_runs_on_the_compiled_path_without_deadlock(fmus, tmp_path):
+    # fmu-manipulation-toolbox's parallel container steps our pythonfmu FMUs in its own
+    # threads, whose shims take the GIL: a batch holding the GIL across its calls would
+    # wait for them for ever (the GIL is released for the whole batch)
+    from tests.support.cli import nfad
+    container = tmp_path / "cc.fmu"
+    code, out, err = nfad("export-container", "course_change", "--builder", "fmutool", "--parallel",
+                          "--out", container, "--fmus", fmus, "--output", "heading=ship.heading")
+    assert code == 0, err
+    (tmp_path / "one.toml").write_text(f'name = "one"\nstop_time = 50.0\nstep = 0.1\n'
+                                       f'[components.c]\nfmu = "{container}"\n[logging]\nvariables = ["c.heading"]\n')
+    code, out, err = nfad("run", tmp_path / "one.toml", "--out", tmp_path / "out", timeout=120)
+    assert code == 0, err
+    assert '"stepping": "compiled"' in (tmp_path / "out" / "one.metadata.json").read_text()
+    assert len((tmp_path / "out" / "one.csv").read_text().splitlines()) == 502
