@@ -19,7 +19,7 @@ import math
 from . import clarke
 from .errors import ParameterError
 from .protocol import step_work_refusal
-from .ship_dynamics import NONLINEAR_TERMS, nomoto_yaw_acceleration
+from .ship_dynamics import NONLINEAR_TERMS, nomoto_yaw_acceleration_function
 from .steering_gear import rudder_after, rudder_rate
 
 
@@ -288,29 +288,36 @@ class ShipPlant:
         self._derive()
 
     # ------------------------------------------------------------------ dynamics
-    def _derivatives(self, x, delta: float) -> tuple:
-        """Time derivatives of x = (v, r, psi, north, east) for a rudder angle delta."""
-        v, r, psi = x[0], x[1], x[2]
-        delta_total = delta + self.disturbance_rudder
+    def _rates(self):
+        """The right-hand side for the inputs held over a step, specialised to the plant in use:
+        ``f(v, r, psi, delta) -> (v', r', north', east')`` for a rudder angle ``delta`` (and
+        psi' = r): the yaw dynamics of eq. 12 (state space) or eq. 37-42 (Nomoto), the planar
+        kinematics with the current's drift (eq. 25 / 2.3.2)."""
+        dist = self.disturbance_rudder
+        U, current_north, current_east = self._speed, self.current_velocity_north, self.current_velocity_east
+        cos, sin = math.cos, math.sin
         if self.plant_model == "state_space":
             (a11, a12), (a21, a22) = self._A
-            dv = a11 * v + a12 * r + self._B[0] * delta_total  # eq. 12
-            dr = a21 * v + a22 * r + self._B[1] * delta_total
-        else:
-            dv = 0.0
-            dr = nomoto_yaw_acceleration(r, delta_total, self.nomoto_K, self.nomoto_T,
-                                         self.alpha, self.beta, self.nonlinear_term)
-        U = self._speed
-        c, s = math.cos(psi), math.sin(psi)
-        return (dv, dr, r,
-                U * c - v * s + self.current_velocity_north,
-                U * s + v * c + self.current_velocity_east)
+            b1, b2 = self._B
+
+            def state_space(v, r, psi, delta):
+                delta_total = delta + dist
+                c, s = cos(psi), sin(psi)
+                return (a11 * v + a12 * r + b1 * delta_total,  # eq. 12
+                        a21 * v + a22 * r + b2 * delta_total,
+                        U * c - v * s + current_north, U * s + v * c + current_east)
+            return state_space
+        yaw_acceleration = nomoto_yaw_acceleration_function(
+            self.nomoto_K, self.nomoto_T, self.alpha, self.beta, self.nonlinear_term)  # eq. 37-42
+
+        def nomoto(v, r, psi, delta):
+            c, s = cos(psi), sin(psi)
+            return (0.0, yaw_acceleration(r, delta + dist),
+                    U * c - v * s + current_north, U * s + v * c + current_east)
+        return nomoto
 
     def _order(self) -> float:
         return max(-self.rudder_limit, min(self.rudder_limit, self.rudder_order))
-
-    def _rudder(self, delta0: float, dt: float) -> float:
-        return rudder_after(delta0, self._order(), dt, self.rudder_rate_limit, self.servo_time_constant)
 
     def initialize(self, t0: float) -> None:
         self.validate()
@@ -367,36 +374,48 @@ class ShipPlant:
             return
         n = max(1, math.ceil(h / self.max_internal_step - 1e-9))
         dt = h / n
-        x, delta = tuple(self._x), self._delta
         half, sixth = 0.5 * dt, dt / 6.0
+        f = self._rates()
+        order, rate_limit, time_constant = self._order(), self.rudder_rate_limit, self.servo_time_constant
+        v, r, psi, north, east = self._x
+        delta = self._delta
         for _ in range(n):  # classical RK4; the rudder is known exactly inside the step
-            d_mid = self._rudder(delta, half)
-            d_end = self._rudder(delta, dt)
+            d_mid = rudder_after(delta, order, half, rate_limit, time_constant)
+            d_end = rudder_after(delta, order, dt, rate_limit, time_constant)
             if held is None:
                 s0, s_mid, s_end = delta, d_mid, d_end
             else:
                 s0 = s_mid = s_end = held
-            k1 = self._derivatives(x, s0)
-            k2 = self._derivatives([a + half * b for a, b in zip(x, k1)], s_mid)
-            k3 = self._derivatives([a + half * b for a, b in zip(x, k2)], s_mid)
-            k4 = self._derivatives([a + dt * b for a, b in zip(x, k3)], s_end)
-            x = tuple(a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                      for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
+            # the four stages, unrolled (tests/models/test_ship.py: the same bits as the vector
+            # form x + c dt k): psi' = r, and no rate depends on north or east, so the stages
+            # need only v, r and psi
+            dv1, dr1, dn1, de1 = f(v, r, psi, s0)
+            v2, r2, psi2 = v + half * dv1, r + half * dr1, psi + half * r
+            dv2, dr2, dn2, de2 = f(v2, r2, psi2, s_mid)
+            v3, r3, psi3 = v + half * dv2, r + half * dr2, psi + half * r2
+            dv3, dr3, dn3, de3 = f(v3, r3, psi3, s_mid)
+            v4, r4, psi4 = v + dt * dv3, r + dt * dr3, psi + dt * r3
+            dv4, dr4, dn4, de4 = f(v4, r4, psi4, s_end)
+            v, r, psi, north, east = (v + sixth * (dv1 + 2.0 * dv2 + 2.0 * dv3 + dv4),
+                                      r + sixth * (dr1 + 2.0 * dr2 + 2.0 * dr3 + dr4),
+                                      psi + sixth * (r + 2.0 * r2 + 2.0 * r3 + r4),
+                                      north + sixth * (dn1 + 2.0 * dn2 + 2.0 * dn3 + dn4),
+                                      east + sixth * (de1 + 2.0 * de2 + 2.0 * de3 + de4))
             delta = d_end
-        self._x, self._delta = list(x), delta
+        self._x, self._delta = [v, r, psi, north, east], delta
 
     def refresh_outputs(self) -> None:
         self._update_outputs()
 
     def _update_outputs(self) -> None:
-        v, r, psi, north, east = (float(a) for a in self._x)
-        self.sway_velocity, self.yaw_rate, self.heading = v, r, psi
-        self.position_north, self.position_east = north, east
-        self.heading_measured = psi + self.heading_disturbance
-        self.servo_angle = self._delta
-        self.rudder_angle = self._held if self.rudder_hold_interval > 0.0 else self._delta
-        self.rudder_rate = rudder_rate(self._delta, self._order(), self.rudder_rate_limit,
-                                       self.servo_time_constant)
+        v, r, psi, north, east = self._x
+        self.sway_velocity, self.yaw_rate, self.heading = float(v), float(r), float(psi)
+        self.position_north, self.position_east = float(north), float(east)
+        self.heading_measured = self.heading + self.heading_disturbance
+        delta = self._delta
+        self.servo_angle = delta
+        self.rudder_angle = self._held if self.rudder_hold_interval > 0.0 else delta
+        self.rudder_rate = rudder_rate(delta, self._order(), self.rudder_rate_limit, self.servo_time_constant)
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> dict:

@@ -50,3 +50,26 @@ def nomoto_steady_yaw_rate(delta_total: float, K: float, alpha: float, beta: flo
         if abs(step) < 1e-15:
             break
     return r
+
+
+def nomoto_yaw_acceleration_function(K: float, T: float, alpha: float, beta: float, nonlinear_term: str):
+    """``f(r, delta_total) -> r'``: :func:`nomoto_yaw_acceleration` with the parameters bound
+    (eq. 37-42), for an integrator that evaluates it many times with the same parameters.
+
+    The same operations in the same order, so the same result to the bit
+    (tests/models/test_ship.py); only ``alpha - 1/K`` is computed once instead of per call.
+    """
+    if nonlinear_term in ("listing", "text"):
+        linear_part = alpha - 1.0 / K  # the factor of r in both readings of the nonlinear term
+    if nonlinear_term == "listing":
+        def listing(r: float, delta_total: float) -> float:
+            return (K * (delta_total + (linear_part * r + beta * r * r)) - r) / T  # listing Fcn2, added
+        return listing
+    if nonlinear_term == "text":
+        def text(r: float, delta_total: float) -> float:
+            return (K * (delta_total - (linear_part * r + beta * r ** 3)) - r) / T  # eq. 39, delta_f eq. 40 / 42
+        return text
+
+    def linear(r: float, delta_total: float) -> float:
+        return (K * delta_total - r) / T  # eq. 37 / 41
+    return linear

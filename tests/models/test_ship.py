@@ -7,7 +7,7 @@ import pytest
 from components.models import clarke
 from components.models.errors import ParameterError
 from components.models.ship import ShipPlant
-from components.models.ship_dynamics import nomoto_steady_yaw_rate
+from components.models.ship_dynamics import nomoto_steady_yaw_rate, nomoto_yaw_acceleration, nomoto_yaw_acceleration_function
 from components.models.steering_gear import rudder_after
 
 DEG = math.pi / 180.0
@@ -181,3 +181,90 @@ def test_bad_parameters_are_refused_by_name(name, value):
     with pytest.raises(ParameterError) as info:
         plant.validate()
     assert info.value.name == name
+
+
+# --- the unrolled integrator (ShipPlant._integrate) against the textbook forms, to the bit
+
+PLANTS = [dict(nonlinear_term="listing"), dict(nonlinear_term="text", alpha=12.0), dict(nonlinear_term="linear"),
+          dict(plant_model="state_space"), dict(servo_time_constant=0.0), dict(kt_source="clarke")]
+
+
+@pytest.mark.parametrize("term", ["listing", "text", "linear"])
+def test_the_nomoto_yaw_acceleration_with_bound_parameters_equals_the_generic_one_to_the_bit(term):
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        K, T = rng.uniform(0.01, 0.5), rng.uniform(5.0, 200.0)
+        alpha, beta = rng.uniform(-20.0, 20.0), rng.uniform(-10.0, 10.0)
+        r, delta_total = rng.normal(0.0, 0.05), rng.normal(0.0, 0.3)
+        bound = nomoto_yaw_acceleration_function(K, T, alpha, beta, term)
+        assert bound(r, delta_total) == nomoto_yaw_acceleration(r, delta_total, K, T, alpha, beta, term)
+
+
+@pytest.mark.parametrize("config", PLANTS, ids=lambda c: "-".join(f"{k}={v}" for k, v in c.items()))
+def test_the_plant_rates_are_the_yaw_dynamics_and_the_kinematics_of_the_plant_in_use(config):
+    rng = np.random.default_rng(8)
+    plant = ShipPlant()
+    for name, value in config.items():
+        setattr(plant, name, value)
+    plant.initialize(0.0)
+    for _ in range(200):
+        plant.disturbance_rudder = float(rng.normal(0.0, 0.02))
+        plant.current_velocity_north, plant.current_velocity_east = (float(a) for a in rng.normal(0.0, 0.5, 2))
+        v, r, psi, delta = (float(a) for a in rng.normal(0.0, [0.5, 0.02, 3.0, 0.3]))
+        delta_total = delta + plant.disturbance_rudder
+        if plant.plant_model == "state_space":
+            (a11, a12), (a21, a22) = plant._A
+            dv = a11 * v + a12 * r + plant._B[0] * delta_total  # eq. 12
+            dr = a21 * v + a22 * r + plant._B[1] * delta_total
+        else:
+            dv = 0.0
+            dr = nomoto_yaw_acceleration(r, delta_total, plant.nomoto_K, plant.nomoto_T, plant.alpha,
+                                         plant.beta, plant.nonlinear_term)
+        U = plant._speed
+        expected = (dv, dr, U * math.cos(psi) - v * math.sin(psi) + plant.current_velocity_north,
+                    U * math.sin(psi) + v * math.cos(psi) + plant.current_velocity_east)
+        assert plant._rates()(v, r, psi, delta) == expected
+
+
+def vector_rk4(plant, x, delta, h, held):
+    """The textbook form of ShipPlant._integrate: RK4 on the state vector, x + c dt k per stage."""
+    n = max(1, math.ceil(h / plant.max_internal_step - 1e-9))
+    dt = h / n
+    half, sixth = 0.5 * dt, dt / 6.0
+    f = plant._rates()
+    order = max(-plant.rudder_limit, min(plant.rudder_limit, plant.rudder_order))
+
+    def derivatives(x, d):
+        dv, dr, dn, de = f(x[0], x[1], x[2], d)
+        return dv, dr, x[1], dn, de
+    for _ in range(n):
+        d_mid = rudder_after(delta, order, half, plant.rudder_rate_limit, plant.servo_time_constant)
+        d_end = rudder_after(delta, order, dt, plant.rudder_rate_limit, plant.servo_time_constant)
+        s0, s_mid, s_end = (delta, d_mid, d_end) if held is None else (held, held, held)
+        k1 = derivatives(x, s0)
+        k2 = derivatives([a + half * b for a, b in zip(x, k1)], s_mid)
+        k3 = derivatives([a + half * b for a, b in zip(x, k2)], s_mid)
+        k4 = derivatives([a + dt * b for a, b in zip(x, k3)], s_end)
+        x = [a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        delta = d_end
+    return x, delta
+
+
+@pytest.mark.parametrize("config", PLANTS, ids=lambda c: "-".join(f"{k}={v}" for k, v in c.items()))
+def test_the_unrolled_rk4_gives_the_same_bits_as_the_vector_rk4_on_random_states(config):
+    rng = np.random.default_rng(9)
+    plant = ShipPlant()
+    for name, value in config.items():
+        setattr(plant, name, value)
+    plant.initialize(0.0)
+    for _ in range(300):
+        x = [float(a) for a in rng.normal(0.0, [0.5, 0.02, 3.0, 1e4, 1e4])]
+        delta = float(rng.normal(0.0, 0.3))
+        plant.rudder_order = float(rng.normal(0.0, 0.5))
+        plant.disturbance_rudder = float(rng.normal(0.0, 0.02))
+        plant.current_velocity_north, plant.current_velocity_east = (float(a) for a in rng.normal(0.0, 0.5, 2))
+        h = float(rng.choice([0.1, 0.05, 0.37, 2.0]))
+        held = None if rng.random() < 0.5 else float(rng.normal(0.0, 0.3))
+        plant._x, plant._delta = list(x), delta
+        plant._integrate(h, held)
+        assert (plant._x, plant._delta) == vector_rk4(plant, x, delta, h, held)
