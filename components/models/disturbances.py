@@ -414,56 +414,61 @@ class Disturbances:
     def _evaluate(self, t_step_start: float, t: float) -> None:
         n_delta = self.rudder_moment_derivative if self.ship_speed > 0 else math.inf
         psi = float(self.heading)
-        out = {name: 0.0 for name in _OUTPUTS}
+        # every output is set below, those a model does not produce to 0
+        wind_force_x = wind_force_y = wind_yaw_moment = wind_rudder = 0.0
+        wave_elevation = wave_yaw_moment = wave_rudder = heading_disturbance = 0.0
+        current_force_x = current_force_y = current_yaw_moment = current_rudder = 0.0
 
         # wind (eq. 23-24 / chapter 5)
-        vr, phi = wind_mod.relative_wind(self.wind_speed, self.wind_direction, psi,
-                                         self.ship_speed)
-        out["relative_wind_speed"], out["relative_wind_angle"] = vr, phi
-        out["true_wind_speed"], out["true_wind_direction"] = self.wind_speed, self.wind_direction
-        self._gust.value_at(t)
+        vr, phi = wind_mod.relative_wind(self.wind_speed, self.wind_direction, psi, self.ship_speed)
+        gust = self._gust
+        gust.value_at(t)
         if self.wind_model == "equivalent_rudder":
-            d = self.wind_equivalent_rudder + self._gust.value   # ch. 5: mean + white noise
-            out["wind_rudder"] = d
-            out["wind_yaw_moment"] = d * n_delta if math.isfinite(n_delta) else 0.0
+            wind_rudder = self.wind_equivalent_rudder + gust.value   # ch. 5: mean + white noise
+            wind_yaw_moment = wind_rudder * n_delta if math.isfinite(n_delta) else 0.0
         elif self.wind_model == "force_model":
-            X, Y, N = wind_mod.wind_loads(vr, phi, self.rho_air, self.frontal_windage_area,
-                                          self.lateral_windage_area, self.ship_length)  # eq. 23
+            wind_force_x, wind_force_y, N = wind_mod.wind_loads(
+                vr, phi, self.rho_air, self.frontal_windage_area, self.lateral_windage_area,
+                self.ship_length)                                                         # eq. 23
             sN = wind_mod.gust_moment_std(vr, phi, self.wind_speed, self.rho_air,
                                           self.lateral_windage_area, self.ship_length)  # eq. 24
-            N = N + sN * self._gust.normal
-            out["wind_force_x"], out["wind_force_y"], out["wind_yaw_moment"] = X, Y, N
-            out["wind_rudder"] = N / n_delta                                             # eq. 36
+            wind_yaw_moment = N + sN * gust.normal
+            wind_rudder = wind_yaw_moment / n_delta                                      # eq. 36
 
         # waves
         if self._sea_at_build[0] is not None and self._sea() != self._sea_at_build[0]:
             self._retune_waves(t_step_start)
         if self._filter is not None:
-            out["heading_disturbance"] = self._filter.output_at(t)                      # eq. 54
+            heading_disturbance = self._filter.output_at(t)                             # eq. 54
         elif self._spectral is not None:
             gamma = self._wave_gamma()
             self._spectral.set_conditions(t_step_start, gamma, self.ship_speed)
-            out["wave_elevation"] = self._spectral.elevation(t)                         # eq. 34
-            N = self._spectral.yaw_moment(t, gamma, self.ship_length, self.ship_breadth,
-                                          self.ship_draft, self.rho_water)              # eq. 35
-            out["wave_yaw_moment"] = N
-            out["wave_rudder"] = N / n_delta                                             # eq. 36
+            wave_elevation = self._spectral.elevation(t)                                # eq. 34
+            wave_yaw_moment = self._spectral.yaw_moment(t, gamma, self.ship_length, self.ship_breadth,
+                                                        self.ship_draft, self.rho_water)  # eq. 35
+            wave_rudder = wave_yaw_moment / n_delta                                      # eq. 36
 
         # current (eq. 25)
         vn, ve = current_mod.current_velocity_ned(self.current_speed, self.current_direction)
-        out["current_velocity_north"], out["current_velocity_east"] = vn, ve
         if self.current_speed > 0:
-            X, Y, N = current_mod.current_loads(self.current_speed, self.current_direction,
-                                                psi, self.rho_water, self.ship_length,
-                                                self.ship_breadth, self.ship_draft)
-            out["current_force_x"], out["current_force_y"] = X, Y
-            out["current_yaw_moment"] = N
-            out["current_rudder"] = N / n_delta
+            current_force_x, current_force_y, current_yaw_moment = current_mod.current_loads(
+                self.current_speed, self.current_direction, psi, self.rho_water, self.ship_length,
+                self.ship_breadth, self.ship_draft)
+            current_rudder = current_yaw_moment / n_delta
 
-        out["disturbance_rudder"] = out["wind_rudder"] + out["wave_rudder"] + \
-            (out["current_rudder"] if self.current_moment_in_rudder else 0.0)
-        for name, val in out.items():
-            setattr(self, name, float(val))
+        self.disturbance_rudder = float(wind_rudder + wave_rudder +
+                                        (current_rudder if self.current_moment_in_rudder else 0.0))
+        self.heading_disturbance = float(heading_disturbance)
+        self.wind_rudder, self.wave_rudder, self.current_rudder = (
+            float(wind_rudder), float(wave_rudder), float(current_rudder))
+        self.true_wind_speed, self.true_wind_direction = float(self.wind_speed), float(self.wind_direction)
+        self.relative_wind_speed, self.relative_wind_angle = float(vr), float(phi)
+        self.wave_elevation = float(wave_elevation)
+        self.wind_yaw_moment, self.wave_yaw_moment, self.current_yaw_moment = (
+            float(wind_yaw_moment), float(wave_yaw_moment), float(current_yaw_moment))
+        self.wind_force_x, self.wind_force_y = float(wind_force_x), float(wind_force_y)
+        self.current_force_x, self.current_force_y = float(current_force_x), float(current_force_y)
+        self.current_velocity_north, self.current_velocity_east = float(vn), float(ve)
 
     # ------------------------------------------------------------------ protocol
     def initialize(self, t0: float) -> None:

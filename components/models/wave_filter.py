@@ -154,8 +154,9 @@ class WaveFilter:
         self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, numerator)
         self.noise = BandLimitedWhiteNoise(noise_covariance, sample_time, seed, t0)
         self.sample_time = self.noise.sample_time
-        self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._cache: dict[float, tuple[np.ndarray, tuple[float, float]]] = {}
         self.Phi_Ts, self.Gamma_Ts = zoh(self.A, self.B, self.sample_time)
+        self._c = tuple(self.C.tolist())
         self.reset(t0)
 
     # -- helpers ------------------------------------------------------------------
@@ -164,23 +165,43 @@ class WaveFilter:
         self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, self.numerator)
         self._cache.clear()
         self.Phi_Ts, self.Gamma_Ts = zoh(self.A, self.B, self.sample_time)
+        self._c = tuple(self.C.tolist())
 
     def _transition(self, tau: float):
+        """(Phi(tau), Gamma(tau)), Gamma as two floats."""
         key = round(tau, 12)
         hit = self._cache.get(key)
         if hit is None:
             if len(self._cache) >= self._CACHE_LIMIT:
                 self._cache.clear()
-            hit = zoh(self.A, self.B, key)
-            self._cache[key] = hit
+            Phi, Gamma = zoh(self.A, self.B, key)
+            hit = self._cache[key] = Phi, tuple(Gamma.tolist())
         return hit
+
+    @staticmethod
+    def _propagate(Phi: np.ndarray, Gamma: tuple, x: np.ndarray, u: float) -> tuple[float, float]:
+        """``Phi x + Gamma u`` as two floats: ``Phi x`` by numpy's matrix-vector product (the
+        BLAS one of ``Phi @ x``, whose rounding may differ from the plain sum of products:
+        it uses FMA on this machine), the input term per component, which is what numpy's
+        elementwise ``Gamma * u`` and ``+`` compute. tests/models/test_wave_filter.py checks
+        the bits against the numpy expression."""
+        m0, m1 = Phi.dot(x).tolist()
+        return m0 + Gamma[0] * u, m1 + Gamma[1] * u
+
+    def _set_output(self, state: tuple) -> float:
+        """y = C x (eq. 54) at the state ``state``; ``0.0 +`` gives the sign of a zero output
+        that numpy's dot product ``C @ x`` gives (it sums from +0.0)."""
+        self.state_now = state
+        c0, c1 = self._c
+        self.output = 0.0 + c0 * state[0] + c1 * state[1]
+        return self.output
 
     def reset(self, t0: float = 0.0) -> None:
         """Zero state at ``t0`` (Simulink's transfer functions start at rest)."""
         self.noise.reset(t0)
         self.x_k = np.zeros(2)     # state at the start of noise sample k
         self.output = 0.0
-        self.state_now = self.x_k.copy()
+        self.state_now = (0.0, 0.0)  # state at the latest output_at time
         self._anchor = None        # (time, state) of a retune inside noise sample k
 
     def retune(self, t: float, gain: float, damping_coefficient: float, stiffness_coefficient: float) -> None:
@@ -188,8 +209,8 @@ class WaveFilter:
         (computed with the old ones) and the noise stream are kept; nothing is re-drawn."""
         self.output_at(t)
         self._set_coefficients(gain, damping_coefficient, stiffness_coefficient)
-        self._anchor = (float(t), self.state_now.copy())
-        self.output = float(self.C @ self.state_now)
+        self._anchor = (float(t), np.array(self.state_now))
+        self._set_output(self.state_now)
 
     def continuous_variance(self) -> float:
         return continuous_variance(self.noise.covariance, self.gain, self.a1, self.a0,
@@ -207,32 +228,26 @@ class WaveFilter:
         if k_target < noise.k:
             raise ValueError(f"time {t} is before the current noise sample "
                              f"(k = {noise.k}); restore a saved state instead")
-        Phi, Gam = self.Phi_Ts, self.Gamma_Ts
         x = self.x_k
         if self._anchor is not None:  # retuned inside sample k: propagate from the retune
             t_a, x_a = self._anchor
             if k_target == noise.k:
-                Ph, Ga = self._transition(t - t_a) if t - t_a > BOUNDARY_EPS * self.sample_time else (None, None)
-                self.state_now = x_a if Ph is None else Ph @ x_a + Ga * noise.value
-                self.output = float(self.C @ self.state_now)
-                return self.output
-            Ph, Ga = self._transition(noise.sample_start(noise.k + 1) - t_a)
-            x = Ph @ x_a + Ga * noise.value
+                if t - t_a > BOUNDARY_EPS * self.sample_time:
+                    return self._set_output(self._propagate(*self._transition(t - t_a), x_a, noise.value))
+                return self._set_output(tuple(x_a.tolist()))
+            x = np.array(self._propagate(*self._transition(noise.sample_start(noise.k + 1) - t_a), x_a,
+                                         noise.value))
             noise.step()
             self._anchor = None
+        Phi, Gam = self.Phi_Ts, self.Gamma_Ts
         while noise.k < k_target:
-            x = Phi @ x + Gam * noise.value   # whole sample with u_k held
+            x = Phi.dot(x) + Gam * noise.value   # whole sample with u_k held (Phi.dot: the product of Phi @ x)
             noise.step()
         self.x_k = x
         tau = t - noise.sample_start()
         if tau <= BOUNDARY_EPS * self.sample_time:
-            xt = x
-        else:
-            Ph, Ga = self._transition(tau)
-            xt = Ph @ x + Ga * noise.value
-        self.state_now = xt
-        self.output = float(self.C @ xt)
-        return self.output
+            return self._set_output(tuple(x.tolist()))
+        return self._set_output(self._propagate(*self._transition(tau), x, noise.value))
 
     # -- state --------------------------------------------------------------------
     def get_state(self) -> dict:
@@ -248,7 +263,7 @@ class WaveFilter:
             self._set_coefficients(*coefficients)
         self.x_k = np.array(state["x_k"], dtype=float)
         self.output = float(state["output"])
-        self.state_now = np.array(state["state_now"], dtype=float)
+        self.state_now = tuple(float(v) for v in state["state_now"])
         self.noise.set_state(state["noise"])
         anchor = state.get("anchor")
         self._anchor = None if anchor is None else (float(anchor[0]), np.array(anchor[1], dtype=float))

@@ -88,3 +88,40 @@ def test_state_round_trip():
     f.set_state(saved)
     b = [f.output_at(12.3 + 0.2 * i) for i in range(100)]
     assert a == b
+
+
+def numpy_recursion(f: WaveFilter, times) -> list:
+    """The outputs of the module docstring's recursion written with numpy's operators:
+    x_{k+1} = Phi(Ts) @ x_k + Gamma(Ts) u_k, y(t) = C @ (Phi(tau) @ x_k + Gamma(tau) u_k)."""
+    A, B, C = wf.state_space(f.gain, f.a1, f.a0, f.numerator)
+    Phi, Gam = wf.zoh(A, B, f.sample_time)
+    noise = wf.BandLimitedWhiteNoise(f.noise.covariance, f.sample_time, f.noise.seed, f.noise.t0)
+    x, out, transitions = np.zeros(2), [], {}
+    for t in times:
+        k = noise.index_at(t)
+        while noise.k < k:
+            x = Phi @ x + Gam * noise.value
+            noise.step()
+        tau = t - noise.sample_start()
+        if tau <= wf.BOUNDARY_EPS * f.sample_time:
+            xt = x
+        else:
+            key = round(tau, 12)
+            Ph, Ga = transitions[key] if key in transitions else transitions.setdefault(key, wf.zoh(A, B, key))
+            xt = Ph @ x + Ga * noise.value
+        out.append(float(C @ xt))
+    return out
+
+
+@pytest.mark.parametrize("numerator", ["s", "constant"])
+@pytest.mark.parametrize("gain", [PAPER["gain"], 0.0])  # 0: sea state 0 with the "sea_state" tuning
+def test_the_output_has_the_bits_of_the_recursion_written_with_numpy_operators(numerator, gain):
+    rng = np.random.default_rng(12)
+    grid = [0.1 * k for k in range(3000)]
+    accumulated = np.cumsum(rng.choice([0.05, 0.1, 0.37, 0.5, 1.3], 400)).tolist()
+    for times in (grid, accumulated):
+        f = WaveFilter(gain=gain, damping_coefficient=PAPER["a1"], stiffness_coefficient=PAPER["a0"],
+                       numerator=numerator, seed=21)
+        outputs = [f.output_at(t) for t in times]
+        assert [repr(y) for y in outputs] == [repr(y) for y in numpy_recursion(f, times)]  # repr: the sign of 0 too
+        assert max(abs(y) for y in outputs) > (1e-4 if gain else -1.0)
