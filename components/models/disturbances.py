@@ -422,9 +422,9 @@ class Disturbances:
         # wind (eq. 23-24 / chapter 5)
         vr, phi = wind_mod.relative_wind(self.wind_speed, self.wind_direction, psi, self.ship_speed)
         gust = self._gust
-        gust.value_at(t)
+        gust_value = gust.value_at(t)
         if self.wind_model == "equivalent_rudder":
-            wind_rudder = self.wind_equivalent_rudder + gust.value   # ch. 5: mean + white noise
+            wind_rudder = self.wind_equivalent_rudder + gust_value   # ch. 5: mean + white noise
             wind_yaw_moment = wind_rudder * n_delta if math.isfinite(n_delta) else 0.0
         elif self.wind_model == "force_model":
             wind_force_x, wind_force_y, N = wind_mod.wind_loads(

@@ -33,7 +33,7 @@ BOUNDARY_TOLERANCE = 1e-6
 def sample_index(t: float, t0: float, sample_time: float) -> int:
     """Index ``k`` of the sample held at time ``t`` (right-continuous, k >= 0)."""
     k = math.floor((t - t0) / sample_time + BOUNDARY_TOLERANCE)
-    return max(k, 0)
+    return k if k > 0 else 0
 
 
 def _generator_state_to_json(gen: np.random.Generator) -> dict:
@@ -119,8 +119,10 @@ class BandLimitedWhiteNoise:
             self.k = k
 
     def value_at(self, t: float) -> float:
-        self.advance_to_index(self.index_at(t))
-        return self.value
+        k = sample_index(t, self.t0, self.sample_time)
+        if k != self.k:
+            self.advance_to_index(k)
+        return self.scale * self.normal  # self.value
 
     # -- state --------------------------------------------------------------------
     def get_state(self) -> dict:

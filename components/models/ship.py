@@ -203,6 +203,7 @@ class ShipPlant:
         self._A = [[0.0, 0.0], [0.0, 0.0]]
         self._B = [0.0, 0.0]
         self._held = 0.0  # rudder the ship sees when rudder_hold_interval > 0
+        self._yaw_acceleration = (None, None)  # (parameters, r'(r, delta_total) bound to them)
         self._t0 = 0.0
         self._next_k = 1  # index of the next hold sample t0 + k * rudder_hold_interval
 
@@ -307,8 +308,10 @@ class ShipPlant:
                         a21 * v + a22 * r + b2 * delta_total,
                         U * c - v * s + current_north, U * s + v * c + current_east)
             return state_space
-        yaw_acceleration = nomoto_yaw_acceleration_function(
-            self.nomoto_K, self.nomoto_T, self.alpha, self.beta, self.nonlinear_term)  # eq. 37-42
+        key = (self.nomoto_K, self.nomoto_T, self.alpha, self.beta, self.nonlinear_term)
+        if key != self._yaw_acceleration[0]:  # bound again only when a parameter changed
+            self._yaw_acceleration = key, nomoto_yaw_acceleration_function(*key)  # eq. 37-42
+        yaw_acceleration = self._yaw_acceleration[1]
 
         def nomoto(v, r, psi, delta):
             c, s = cos(psi), sin(psi)
@@ -405,17 +408,19 @@ class ShipPlant:
         self._x, self._delta = [v, r, psi, north, east], delta
 
     def refresh_outputs(self) -> None:
-        self._update_outputs()
+        """The outputs that follow the inputs within a step (DIRECT_FEEDTHROUGH), after the inputs
+        were set; every other output depends on the state (and fixed parameters) only and was
+        computed when the state last changed (initialize, advance, set_state)."""
+        self.heading_measured = self.heading + self.heading_disturbance
+        self.rudder_rate = rudder_rate(self._delta, self._order(), self.rudder_rate_limit, self.servo_time_constant)
 
     def _update_outputs(self) -> None:
         v, r, psi, north, east = self._x
         self.sway_velocity, self.yaw_rate, self.heading = float(v), float(r), float(psi)
         self.position_north, self.position_east = float(north), float(east)
-        self.heading_measured = self.heading + self.heading_disturbance
-        delta = self._delta
-        self.servo_angle = delta
-        self.rudder_angle = self._held if self.rudder_hold_interval > 0.0 else delta
-        self.rudder_rate = rudder_rate(delta, self._order(), self.rudder_rate_limit, self.servo_time_constant)
+        self.servo_angle = self._delta
+        self.rudder_angle = self._held if self.rudder_hold_interval > 0.0 else self._delta
+        self.refresh_outputs()
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> dict:

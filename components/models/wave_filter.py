@@ -28,7 +28,7 @@ import math
 import numpy as np
 from scipy.linalg import expm, solve_discrete_lyapunov
 
-from .noise import BandLimitedWhiteNoise
+from .noise import BandLimitedWhiteNoise, sample_index
 
 #: Paper numbers (eq. 55 / listing "Transfer Fcn3").
 PAPER_GAIN = 0.4198
@@ -154,9 +154,9 @@ class WaveFilter:
         self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, numerator)
         self.noise = BandLimitedWhiteNoise(noise_covariance, sample_time, seed, t0)
         self.sample_time = self.noise.sample_time
-        self._cache: dict[float, tuple[np.ndarray, tuple[float, float]]] = {}
-        self.Phi_Ts, self.Gamma_Ts = zoh(self.A, self.B, self.sample_time)
-        self._c = tuple(self.C.tolist())
+        self._cache: dict[float, tuple[np.ndarray, tuple[float, float]]] = {}  # by tau rounded
+        self._by_tau: dict[float, tuple[np.ndarray, tuple[float, float]]] = {}  # by tau itself
+        self._set_coefficients(self.gain, self.a1, self.a0)
         self.reset(t0)
 
     # -- helpers ------------------------------------------------------------------
@@ -164,18 +164,27 @@ class WaveFilter:
         self.gain, self.a1, self.a0 = float(gain), float(a1), float(a0)
         self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, self.numerator)
         self._cache.clear()
-        self.Phi_Ts, self.Gamma_Ts = zoh(self.A, self.B, self.sample_time)
+        self._by_tau.clear()
+        self.Phi_Ts, Gamma = zoh(self.A, self.B, self.sample_time)
+        self.Gamma_Ts = tuple(Gamma.tolist())
         self._c = tuple(self.C.tolist())
 
     def _transition(self, tau: float):
-        """(Phi(tau), Gamma(tau)), Gamma as two floats."""
-        key = round(tau, 12)
-        hit = self._cache.get(key)
+        """(Phi, Gamma) over ``tau`` rounded to 12 decimals, Gamma as two floats; memoised by
+        the rounding and by tau itself (round() is a third of a step's cost, and a run on a
+        k h grid meets a few dozen distinct tau: 41 in 3000 s at 0.1 s)."""
+        hit = self._by_tau.get(tau)
         if hit is None:
-            if len(self._cache) >= self._CACHE_LIMIT:
-                self._cache.clear()
-            Phi, Gamma = zoh(self.A, self.B, key)
-            hit = self._cache[key] = Phi, tuple(Gamma.tolist())
+            key = round(tau, 12)
+            hit = self._cache.get(key)
+            if hit is None:
+                if len(self._cache) >= self._CACHE_LIMIT:
+                    self._cache.clear()
+                Phi, Gamma = zoh(self.A, self.B, key)
+                hit = self._cache[key] = Phi, tuple(Gamma.tolist())
+            if len(self._by_tau) >= self._CACHE_LIMIT:
+                self._by_tau.clear()
+            self._by_tau[tau] = hit
         return hit
 
     @staticmethod
@@ -224,7 +233,7 @@ class WaveFilter:
     def output_at(self, t: float) -> float:
         """Output at time ``t`` (must not be earlier than the current noise sample)."""
         noise = self.noise
-        k_target = noise.index_at(t)
+        k_target = sample_index(t, noise.t0, noise.sample_time)  # noise.index_at(t)
         if k_target < noise.k:
             raise ValueError(f"time {t} is before the current noise sample "
                              f"(k = {noise.k}); restore a saved state instead")
@@ -241,7 +250,7 @@ class WaveFilter:
             self._anchor = None
         Phi, Gam = self.Phi_Ts, self.Gamma_Ts
         while noise.k < k_target:
-            x = Phi.dot(x) + Gam * noise.value   # whole sample with u_k held (Phi.dot: the product of Phi @ x)
+            x = np.array(self._propagate(Phi, Gam, x, noise.value))   # whole sample with u_k held
             noise.step()
         self.x_k = x
         tau = t - noise.sample_start()

@@ -87,11 +87,12 @@ def relative_wind(wind_speed: float, wind_direction: float, heading: float,
     The ship moves at ``ship_speed`` along ``heading`` (no drift).
     """
     wn, we = wind_velocity_ned(wind_speed, wind_direction)
-    rn = wn - ship_speed * math.cos(heading)
-    re = we - ship_speed * math.sin(heading)
+    c, s = math.cos(heading), math.sin(heading)
+    rn = wn - ship_speed * c
+    re = we - ship_speed * s
     # to body axes (x forward, y starboard)
-    u = math.cos(heading) * rn + math.sin(heading) * re
-    v = -math.sin(heading) * rn + math.cos(heading) * re
+    u = c * rn + s * re
+    v = -s * rn + c * re
     vr = math.hypot(u, v)
     phi = math.atan2(-v, -u) if vr > 0 else 0.0
     return vr, phi
