@@ -106,6 +106,28 @@ def zoh(A: np.ndarray, B: np.ndarray, tau: float):
     return E[:n, :n].copy(), E[:n, n].copy()
 
 
+#: ``zoh()`` of the filter with coefficients (a1, a0) over tau, Gamma as two floats: shared by
+#: every filter of the process (a run on a k h grid needs a handful; a sweep or a benchmark
+#: runs many). Each expm solves with LAPACK, which wakes scipy's OpenBLAS worker thread, and
+#: that thread then spins for ~0.07 s of CPU (measured on the 2-core machine, scipy 1.x: about
+#: 1-4 us per 0.1 s step of a 1000-3000 s run, in process CPU time).
+_TRANSITIONS: dict[tuple[float, float, float], tuple[np.ndarray, tuple[float, float]]] = {}
+_TRANSITIONS_LIMIT = 4096
+
+
+def _shared_transition(a1: float, a0: float, tau: float) -> tuple[np.ndarray, tuple[float, float]]:
+    key = (a1, a0, tau)
+    hit = _TRANSITIONS.get(key)
+    if hit is None:
+        if len(_TRANSITIONS) >= _TRANSITIONS_LIMIT:
+            _TRANSITIONS.clear()
+        A, B, _ = state_space(1.0, a1, a0)  # A and B do not depend on the gain or the numerator
+        Phi, Gamma = zoh(A, B, tau)
+        Phi.flags.writeable = False  # shared: never changed in place
+        hit = _TRANSITIONS[key] = Phi, tuple(Gamma.tolist())
+    return hit
+
+
 def discrete_variance(covariance: float, sample_time: float, gain: float, a1: float,
                       a0: float, numerator: str = "s", time_averaged: bool = False,
                       n_quad: int = 16) -> float:
@@ -154,8 +176,7 @@ class WaveFilter:
         self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, numerator)
         self.noise = BandLimitedWhiteNoise(noise_covariance, sample_time, seed, t0)
         self.sample_time = self.noise.sample_time
-        self._cache: dict[float, tuple[np.ndarray, tuple[float, float]]] = {}  # by tau rounded
-        self._by_tau: dict[float, tuple[np.ndarray, tuple[float, float]]] = {}  # by tau itself
+        self._by_tau: dict[float, tuple[np.ndarray, tuple[float, float]]] = {}
         self._set_coefficients(self.gain, self.a1, self.a0)
         self.reset(t0)
 
@@ -163,25 +184,17 @@ class WaveFilter:
     def _set_coefficients(self, gain: float, a1: float, a0: float) -> None:
         self.gain, self.a1, self.a0 = float(gain), float(a1), float(a0)
         self.A, self.B, self.C = state_space(self.gain, self.a1, self.a0, self.numerator)
-        self._cache.clear()
         self._by_tau.clear()
-        self.Phi_Ts, Gamma = zoh(self.A, self.B, self.sample_time)
-        self.Gamma_Ts = tuple(Gamma.tolist())
+        self.Phi_Ts, self.Gamma_Ts = _shared_transition(self.a1, self.a0, self.sample_time)
         self._c = tuple(self.C.tolist())
 
     def _transition(self, tau: float):
         """(Phi, Gamma) over ``tau`` rounded to 12 decimals, Gamma as two floats; memoised by
-        the rounding and by tau itself (round() is a third of a step's cost, and a run on a
-        k h grid meets a few dozen distinct tau: 41 in 3000 s at 0.1 s)."""
+        tau itself too (round() is a third of a step's cost, and a run on a k h grid meets a
+        few dozen distinct tau: 41 in 3000 s at 0.1 s)."""
         hit = self._by_tau.get(tau)
         if hit is None:
-            key = round(tau, 12)
-            hit = self._cache.get(key)
-            if hit is None:
-                if len(self._cache) >= self._CACHE_LIMIT:
-                    self._cache.clear()
-                Phi, Gamma = zoh(self.A, self.B, key)
-                hit = self._cache[key] = Phi, tuple(Gamma.tolist())
+            hit = _shared_transition(self.a1, self.a0, round(tau, 12))
             if len(self._by_tau) >= self._CACHE_LIMIT:
                 self._by_tau.clear()
             self._by_tau[tau] = hit
