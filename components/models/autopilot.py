@@ -385,11 +385,11 @@ class NfadAutopilot:
         return at_limit and self._integral_rate * self.rudder_order > 0.0
 
     def _error(self):
-        for name in ("heading_setpoint", "heading_measured"):
-            v = getattr(self, name)
-            if not math.isfinite(float(v)):
-                raise ParameterError(name, v, "must be finite")
-        return _wrap(float(self.heading_setpoint) - float(self.heading_measured))
+        setpoint, measured = float(self.heading_setpoint), float(self.heading_measured)
+        if not (math.isfinite(setpoint) and math.isfinite(measured)):
+            name = "heading_setpoint" if not math.isfinite(setpoint) else "heading_measured"
+            raise ParameterError(name, getattr(self, name), "must be finite")
+        return _wrap(setpoint - measured)
 
     def base_gains(self):
         """(Kp0, Ki0, Kd0) before fuzzy scheduling."""

@@ -258,6 +258,17 @@ def test_bad_input_raises():
     assert err.value.name == "heading_measured"
 
 
+@pytest.mark.parametrize("name", ["heading_setpoint", "heading_measured"])
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+def test_a_non_finite_heading_input_is_refused_naming_that_input(name, value):
+    ap = NfadAutopilot()
+    ap.initialize(0.0)
+    setattr(ap, name, value)
+    with pytest.raises(ParameterError, match="must be finite") as err:
+        ap.advance(0.0, 0.1)  # between steering instants too: heading_error is an output of every step
+    assert err.value.name == name
+
+
 def test_variables_table():
     ap = NfadAutopilot()
     names = [v["name"] for v in NfadAutopilot.VARIABLES]
