@@ -44,11 +44,12 @@ from typing import Protocol
 
 # The most units of work (internal RK4 steps, steering instants, noise samples) one
 # communication step may take. Measured CPU time per unit on the shared 2-core machine
-# (Python 3.11): ShipPlant ~10 us per RK4 step, ShipManeuvering and NfadAutopilot ~30 us
+# (Python 3.11): ShipPlant ~3 us per RK4 step, ShipManeuvering and NfadAutopilot ~30 us
 # per RK4 step / steering instant; with 100 000 the longest accepted step took 8 s
 # (ShipPlant), 17 s (NfadAutopilot) and 27 s (ShipManeuvering) of wall time at a load
-# average of 10; with 20 000: 0.17 s, 0.91 s and 0.55 s of CPU (docs/fmus.md). Without a
-# bound ShipPlant did not answer doStep(h = 1e6 s) within 60 s.
+# average of 10; with 20 000: 0.06 s, 0.91 s and 0.55 s of CPU (docs/fmus.md; ShipPlant
+# measured again for its unrolled RK4, Python 3.11.7). Without a bound ShipPlant did not
+# answer doStep(h = 1e6 s) within 60 s.
 MAX_STEP_WORK = 20_000
 
 

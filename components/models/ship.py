@@ -203,7 +203,6 @@ class ShipPlant:
         self._A = [[0.0, 0.0], [0.0, 0.0]]
         self._B = [0.0, 0.0]
         self._held = 0.0  # rudder the ship sees when rudder_hold_interval > 0
-        self._yaw_acceleration = (None, None)  # (parameters, r'(r, delta_total) bound to them)
         self._t0 = 0.0
         self._next_k = 1  # index of the next hold sample t0 + k * rudder_hold_interval
 
@@ -308,10 +307,8 @@ class ShipPlant:
                         a21 * v + a22 * r + b2 * delta_total,
                         U * c - v * s + current_north, U * s + v * c + current_east)
             return state_space
-        key = (self.nomoto_K, self.nomoto_T, self.alpha, self.beta, self.nonlinear_term)
-        if key != self._yaw_acceleration[0]:  # bound again only when a parameter changed
-            self._yaw_acceleration = key, nomoto_yaw_acceleration_function(*key)  # eq. 37-42
-        yaw_acceleration = self._yaw_acceleration[1]
+        yaw_acceleration = nomoto_yaw_acceleration_function(
+            self.nomoto_K, self.nomoto_T, self.alpha, self.beta, self.nonlinear_term)  # eq. 37-42
 
         def nomoto(v, r, psi, delta):
             c, s = cos(psi), sin(psi)

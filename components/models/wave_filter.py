@@ -109,8 +109,9 @@ def zoh(A: np.ndarray, B: np.ndarray, tau: float):
 #: ``zoh()`` of the filter with coefficients (a1, a0) over tau, Gamma as two floats: shared by
 #: every filter of the process (a run on a k h grid needs a handful; a sweep or a benchmark
 #: runs many). Each expm solves with LAPACK, which wakes scipy's OpenBLAS worker thread, and
-#: that thread then spins for ~0.07 s of CPU (measured on the 2-core machine, scipy 1.x: about
-#: 1-4 us per 0.1 s step of a 1000-3000 s run, in process CPU time).
+#: that thread then spins for ~0.07 s of CPU (measured on the 2-core machine, scipy 1.17.1: with
+#: a filter's own cache it cost 0.04-0.05 s per course_change run, 1-4 us per 0.1 s step of a
+#: 1000-3000 s run, in process CPU time).
 _TRANSITIONS: dict[tuple[float, float, float], tuple[np.ndarray, tuple[float, float]]] = {}
 _TRANSITIONS_LIMIT = 4096
 
@@ -203,10 +204,11 @@ class WaveFilter:
     @staticmethod
     def _propagate(Phi: np.ndarray, Gamma: tuple, x: np.ndarray, u: float) -> tuple[float, float]:
         """``Phi x + Gamma u`` as two floats: ``Phi x`` by numpy's matrix-vector product (the
-        BLAS one of ``Phi @ x``, whose rounding may differ from the plain sum of products:
-        it uses FMA on this machine), the input term per component, which is what numpy's
-        elementwise ``Gamma * u`` and ``+`` compute. tests/models/test_wave_filter.py checks
-        the bits against the numpy expression."""
+        BLAS dgemv of ``Phi @ x``, 3x faster through ``ndarray.dot``; kept because it rounds
+        otherwise than the plain sum of products: numpy 2.4.6 with OpenBLAS 0.3.31's Haswell
+        kernel gives fma(p00, x0, p01 x1), different in 20 % of random cases), the input term
+        per component, which is what numpy's elementwise ``Gamma * u`` and ``+`` compute.
+        tests/models/test_wave_filter.py checks the bits against the numpy expression."""
         m0, m1 = Phi.dot(x).tolist()
         return m0 + Gamma[0] * u, m1 + Gamma[1] * u
 
