@@ -268,3 +268,26 @@ def test_the_unrolled_rk4_gives_the_same_bits_as_the_vector_rk4_on_random_states
         plant._x, plant._delta = list(x), delta
         plant._integrate(h, held)
         assert (plant._x, plant._delta) == vector_rk4(plant, x, delta, h, held)
+
+
+@pytest.mark.parametrize("config", [dict(), dict(rudder_hold_interval=8.0), dict(plant_model="state_space")],
+                         ids=["continuous", "held rudder", "state space"])
+def test_refreshing_the_outputs_after_new_inputs_gives_what_recomputing_every_output_gives(config):
+    rng = np.random.default_rng(10)
+    plant = ShipPlant()
+    for name, value in config.items():
+        setattr(plant, name, value)
+    plant.initialize(0.0)
+    outputs = [v["name"] for v in plant.VARIABLES if v["kind"] == "output"]
+    for k in range(300):
+        plant.rudder_order = float(rng.normal(0.0, 0.5))
+        plant.heading_disturbance = float(rng.normal(0.0, 0.01))
+        plant.disturbance_rudder = float(rng.normal(0.0, 0.02))
+        plant.current_velocity_north, plant.current_velocity_east = (float(a) for a in rng.normal(0.0, 0.5, 2))
+        if k % 50 == 25:  # tunable steering-gear parameters change too
+            plant.rudder_limit, plant.rudder_rate_limit = float(rng.uniform(0.3, 0.7)), float(rng.uniform(0.03, 0.1))
+        plant.refresh_outputs()
+        refreshed = [getattr(plant, name) for name in outputs]
+        plant._update_outputs()
+        assert refreshed == [getattr(plant, name) for name in outputs]
+        plant.advance(0.1 * k, 0.1)
