@@ -8,7 +8,7 @@ from components.models import clarke
 from components.models.errors import ParameterError
 from components.models.ship import ShipPlant
 from components.models.ship_dynamics import nomoto_steady_yaw_rate, nomoto_yaw_acceleration, nomoto_yaw_acceleration_function
-from components.models.steering_gear import rudder_after
+from components.models.steering_gear import rudder_after, rudder_rate
 
 DEG = math.pi / 180.0
 
@@ -272,13 +272,12 @@ def test_the_unrolled_rk4_gives_the_same_bits_as_the_vector_rk4_on_random_states
 
 @pytest.mark.parametrize("config", [dict(), dict(rudder_hold_interval=8.0), dict(plant_model="state_space")],
                          ids=["continuous", "held rudder", "state space"])
-def test_refreshing_the_outputs_after_new_inputs_gives_what_recomputing_every_output_gives(config):
+def test_refreshing_the_outputs_after_new_inputs_gives_every_output_its_value_from_the_state_and_inputs(config):
     rng = np.random.default_rng(10)
     plant = ShipPlant()
     for name, value in config.items():
         setattr(plant, name, value)
     plant.initialize(0.0)
-    outputs = [v["name"] for v in plant.VARIABLES if v["kind"] == "output"]
     for k in range(300):
         plant.rudder_order = float(rng.normal(0.0, 0.5))
         plant.heading_disturbance = float(rng.normal(0.0, 0.01))
@@ -287,7 +286,14 @@ def test_refreshing_the_outputs_after_new_inputs_gives_what_recomputing_every_ou
         if k % 50 == 25:  # tunable steering-gear parameters change too
             plant.rudder_limit, plant.rudder_rate_limit = float(rng.uniform(0.3, 0.7)), float(rng.uniform(0.03, 0.1))
         plant.refresh_outputs()
-        refreshed = [getattr(plant, name) for name in outputs]
-        plant._update_outputs()
-        assert refreshed == [getattr(plant, name) for name in outputs]
+        state = plant.get_state()
+        v, r, psi, north, east = state["x"]
+        order = max(-plant.rudder_limit, min(plant.rudder_limit, plant.rudder_order))
+        assert (plant.sway_velocity, plant.yaw_rate, plant.heading, plant.position_north, plant.position_east) == \
+            (v, r, psi, north, east)
+        assert plant.heading_measured == psi + plant.heading_disturbance
+        assert plant.servo_angle == state["delta"]
+        assert plant.rudder_angle == (state["held"] if plant.rudder_hold_interval > 0.0 else state["delta"])
+        assert plant.rudder_rate == rudder_rate(state["delta"], order, plant.rudder_rate_limit,
+                                                plant.servo_time_constant)
         plant.advance(0.1 * k, 0.1)
