@@ -185,6 +185,14 @@ def test_bad_parameters_are_refused_by_name(name, value):
 
 # --- the unrolled integrator (ShipPlant._integrate) against the textbook forms, to the bit
 
+def initialized_plant(config: dict) -> ShipPlant:
+    plant = ShipPlant()
+    for name, value in config.items():
+        setattr(plant, name, value)
+    plant.initialize(0.0)
+    return plant
+
+
 PLANTS = [dict(nonlinear_term="listing"), dict(nonlinear_term="text", alpha=12.0), dict(nonlinear_term="linear"),
           dict(plant_model="state_space"), dict(servo_time_constant=0.0), dict(kt_source="clarke")]
 
@@ -203,10 +211,7 @@ def test_the_nomoto_yaw_acceleration_with_bound_parameters_equals_the_generic_on
 @pytest.mark.parametrize("config", PLANTS, ids=lambda c: "-".join(f"{k}={v}" for k, v in c.items()))
 def test_the_plant_rates_are_the_yaw_dynamics_and_the_kinematics_of_the_plant_in_use(config):
     rng = np.random.default_rng(8)
-    plant = ShipPlant()
-    for name, value in config.items():
-        setattr(plant, name, value)
-    plant.initialize(0.0)
+    plant = initialized_plant(config)
     for _ in range(200):
         plant.disturbance_rudder = float(rng.normal(0.0, 0.02))
         plant.current_velocity_north, plant.current_velocity_east = (float(a) for a in rng.normal(0.0, 0.5, 2))
@@ -253,10 +258,7 @@ def vector_rk4(plant, x, delta, h, held):
 @pytest.mark.parametrize("config", PLANTS, ids=lambda c: "-".join(f"{k}={v}" for k, v in c.items()))
 def test_the_unrolled_rk4_gives_the_same_bits_as_the_vector_rk4_on_random_states(config):
     rng = np.random.default_rng(9)
-    plant = ShipPlant()
-    for name, value in config.items():
-        setattr(plant, name, value)
-    plant.initialize(0.0)
+    plant = initialized_plant(config)
     for _ in range(300):
         x = [float(a) for a in rng.normal(0.0, [0.5, 0.02, 3.0, 1e4, 1e4])]
         delta = float(rng.normal(0.0, 0.3))
@@ -274,10 +276,7 @@ def test_the_unrolled_rk4_gives_the_same_bits_as_the_vector_rk4_on_random_states
                          ids=["continuous", "held rudder", "state space"])
 def test_refreshing_the_outputs_after_new_inputs_gives_every_output_its_value_from_the_state_and_inputs(config):
     rng = np.random.default_rng(10)
-    plant = ShipPlant()
-    for name, value in config.items():
-        setattr(plant, name, value)
-    plant.initialize(0.0)
+    plant = initialized_plant(config)
     for k in range(300):
         plant.rudder_order = float(rng.normal(0.0, 0.5))
         plant.heading_disturbance = float(rng.normal(0.0, 0.01))
