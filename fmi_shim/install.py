@@ -54,7 +54,7 @@ def compile_shim(out_path: PathLike, cc: Optional[str] = None) -> Path:
     # host that dlcloses and reloads the binary between instantiations (ecos does;
     # with the globals reset its second fmi2FreeInstance segfaulted, issue 10)
     cmd = [
-        compiler, "-shared", "-fPIC", "-O2", "-Wall", "-Wextra",
+        compiler, "-shared", "-fPIC", "-O2", "-ffp-contract=off", "-Wall", "-Wextra",
         "-fvisibility=hidden", "-Wl,-z,nodelete", "-o", str(out), str(SHIM_SOURCE),
         "-ldl", "-lpthread",
     ]

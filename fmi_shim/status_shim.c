@@ -45,6 +45,7 @@
 #define SHIM_UNUSED __attribute__((unused))
 #include <ctype.h>
 #include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -303,11 +304,16 @@ typedef struct {
     fmi2ValueReference *vr; /* the references this callable was prepared for */
     size_t nvr;
     PyObj *fn; /* a callable, or Py_None: "take pythonfmu's path" */
+    /* a set of inputs checked and set in C (Port.inputs): the attribute names
+     * (new references) and declared ranges; NULL: call fn */
+    PyObj **names;
+    double *lo, *hi;
 } FastSlot;
 
 typedef struct {
     int on;
     PyObj *port, *queue, *step;
+    PyObj *slave, *model, *step_complete; /* what the checks in C read (Port) */
     FastSlot slots[FAST_KINDS][FAST_SLOTS];
     int next[FAST_KINDS];
     int stepped;           /* a fast fmi2DoStep happened since instantiate/reset */
@@ -1415,8 +1421,24 @@ typedef struct {
     void (*IncRef)(PyObj *);
     void (*DecRef)(PyObj *);
     unsigned long (*Thread_get_thread_ident)(void);
-    PyObj *None;
+    PyObj *(*Object_GetAttr)(PyObj *, PyObj *);
+    int (*Object_SetAttr)(PyObj *, PyObj *, PyObj *);
+    PyObj *(*Object_CallMethodObjArgs)(PyObj *, PyObj *, ...);
+    PyObj *(*Unicode_InternFromString)(const char *);
+    shim_ssize_t (*Tuple_Size)(PyObj *);
+    void (*Err_NormalizeException)(PyObj **, PyObj **, PyObj **);
+    int (*Exception_SetTraceback)(PyObj *, PyObj *);
+    int (*Err_ExceptionMatches)(PyObj *);
+    PyObj **Exc_AttributeError;
+    PyObj *None, *True_, *False_;
 } PyApi;
+
+/* attribute and method names, interned once (GIL held) */
+typedef struct {
+    PyObj *phase, *checked_step, *time, *stop_limit, *fault_time, *advance, *refresh_outputs,
+        *inputs_changed, *after_put, *refresh_failed, *step_failed, *inputs;
+} PyNames;
+static PyNames N;
 
 static PyApi P;
 static int g_py_api = 0; /* 0 not tried, 1 resolved, -1 unavailable */
@@ -1467,7 +1489,18 @@ static int fast_api(void)
     PYFN(IncRef, "Py_IncRef");
     PYFN(DecRef, "Py_DecRef");
     PYFN(Thread_get_thread_ident, "PyThread_get_thread_ident");
+    PYFN(Object_GetAttr, "PyObject_GetAttr");
+    PYFN(Object_SetAttr, "PyObject_SetAttr");
+    PYFN(Object_CallMethodObjArgs, "PyObject_CallMethodObjArgs");
+    PYFN(Unicode_InternFromString, "PyUnicode_InternFromString");
+    PYFN(Tuple_Size, "PyTuple_Size");
+    PYFN(Err_NormalizeException, "PyErr_NormalizeException");
+    PYFN(Exception_SetTraceback, "PyException_SetTraceback");
+    PYFN(Err_ExceptionMatches, "PyErr_ExceptionMatches");
+    PYFN(Exc_AttributeError, "PyExc_AttributeError");
     PYFN(None, "_Py_NoneStruct");
+    PYFN(True_, "_Py_TrueStruct");
+    PYFN(False_, "_Py_FalseStruct");
 #undef PYFN
     g_py_api = 1;
     return 1;
@@ -1537,6 +1570,36 @@ static void fast_forget(void)
     P.GILState_Release(g);
 }
 
+/* the interned names (GIL held); 0 if Python could not make them */
+static int fast_names(void)
+{
+    if (N.inputs != NULL)
+        return 1;
+#define NAME(field, text)                                   \
+    do {                                                    \
+        if (N.field == NULL)                                \
+            N.field = P.Unicode_InternFromString(text);     \
+        if (N.field == NULL) {                              \
+            P.Err_Clear();                                  \
+            return 0;                                       \
+        }                                                   \
+    } while (0)
+    NAME(phase, "_phase");
+    NAME(checked_step, "_checked_step");
+    NAME(time, "_time");
+    NAME(stop_limit, "_stop_limit");
+    NAME(fault_time, "fault_time");
+    NAME(advance, "advance");
+    NAME(refresh_outputs, "refresh_outputs");
+    NAME(inputs_changed, "_inputs_changed");
+    NAME(after_put, "_after_put");
+    NAME(refresh_failed, "refresh_failed");
+    NAME(step_failed, "step_failed");
+    NAME(inputs, "inputs"); /* last: set means all are */
+#undef NAME
+    return 1;
+}
+
 /* after the inner fmi2Instantiate / fmi2Reset: the Port its slave announced */
 static void fast_take(ShimInstance *s)
 {
@@ -1560,7 +1623,11 @@ static void fast_take(ShimInstance *s)
             s->name != NULL && strcmp(text, s->name) == 0) {
             s->fast.queue = P.Object_GetAttrString(port, "log_queue");
             s->fast.step = P.Object_GetAttrString(port, "step");
-            ok = s->fast.queue != NULL && s->fast.step != NULL;
+            s->fast.slave = P.Object_GetAttrString(port, "slave");
+            s->fast.model = P.Object_GetAttrString(port, "model");
+            s->fast.step_complete = P.Object_GetAttrString(port, "step_complete");
+            ok = s->fast.queue != NULL && s->fast.step != NULL && s->fast.slave != NULL &&
+                 s->fast.model != NULL && s->fast.step_complete != NULL && fast_names();
         }
         fast_decref(protocol);
         fast_decref(name);
@@ -1572,10 +1639,28 @@ static void fast_take(ShimInstance *s)
     } else {
         fast_decref(s->fast.queue);
         fast_decref(s->fast.step);
-        s->fast.queue = s->fast.step = NULL;
+        fast_decref(s->fast.slave);
+        fast_decref(s->fast.model);
+        fast_decref(s->fast.step_complete);
+        s->fast.queue = s->fast.step = s->fast.slave = s->fast.model = s->fast.step_complete = NULL;
         fast_decref(port);
     }
     P.GILState_Release(g);
+}
+
+/* a slot's references and arrays (GIL held) */
+static void fast_slot_clear(FastSlot *slot)
+{
+    size_t i;
+    if (slot->names != NULL)
+        for (i = 0; i < slot->nvr; i++)
+            fast_decref(slot->names[i]);
+    fast_decref(slot->fn);
+    free(slot->names);
+    free(slot->lo);
+    free(slot->hi);
+    free(slot->vr);
+    memset(slot, 0, sizeof *slot);
 }
 
 /* drop every Python reference of the fast path (before free and reset) */
@@ -1586,10 +1671,11 @@ static void fast_release(ShimInstance *s)
         return;
     g = P.GILState_Ensure();
     for (k = 0; k < FAST_KINDS; k++)
-        for (i = 0; i < FAST_SLOTS; i++) {
-            fast_decref(s->fast.slots[k][i].fn);
-            free(s->fast.slots[k][i].vr);
-        }
+        for (i = 0; i < FAST_SLOTS; i++)
+            fast_slot_clear(&s->fast.slots[k][i]);
+    fast_decref(s->fast.slave);
+    fast_decref(s->fast.model);
+    fast_decref(s->fast.step_complete);
     fast_decref(s->fast.step);
     fast_decref(s->fast.queue);
     fast_decref(s->fast.port);
@@ -1647,67 +1733,157 @@ static fmi2Status fast_raised(ShimInstance *s, const char *fn)
 
 static const char *const FAST_KIND_NAME[FAST_KINDS] = {"real", "integer", "real", "integer"};
 
-/* the prepared callable for (kind, vr[]): borrowed; Py_None (also when it
- * cannot be prepared) means pythonfmu's path */
-static PyObj *fast_lookup(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr)
+/* the exception being raised, normalized, with its traceback attached (as an
+ * except clause would see it): a new reference or NULL; the error is cleared */
+static PyObj *fast_exception(void)
 {
-    FastSlot *slot = s->fast.slots[kind];
-    PyObj *refs, *method, *args, *fn = NULL;
+    PyObj *type = NULL, *value = NULL, *tb = NULL;
+    P.Err_Fetch(&type, &value, &tb);
+    if (type != NULL)
+        P.Err_NormalizeException(&type, &value, &tb);
+    if (value != NULL && tb != NULL && P.Exception_SetTraceback(value, tb) != 0)
+        P.Err_Clear();
+    fast_decref(type);
+    fast_decref(tb);
+    return value;
+}
+
+/* the float value of obj.name: 1 and *x, or 0 (no such attribute, not a number) */
+static int fast_float(PyObj *obj, PyObj *name, double *x)
+{
+    PyObj *o = P.Object_GetAttr(obj, name);
+    if (o == NULL) {
+        P.Err_Clear();
+        return 0;
+    }
+    *x = P.Float_AsDouble(o);
+    P.DecRef(o);
+    if (*x == -1.0 && P.Err_Occurred() != NULL) {
+        P.Err_Clear();
+        return 0;
+    }
+    return 1;
+}
+
+/* Port.inputs' plan (fallback, names, lows, highs) into an empty slot: 1, or 0
+ * and the slot left empty (then the slot gets Port.writer's callable) */
+static int fast_plan(FastSlot *slot, PyObj *plan, size_t nvr)
+{
+    PyObj *fn, *names, *lows, *highs;
+    shim_ssize_t n = (shim_ssize_t)nvr;
+    size_t i;
+    if (plan == P.None || P.Tuple_Size(plan) != 4) {
+        P.Err_Clear();
+        return 0;
+    }
+    fn = P.Tuple_GetItem(plan, 0); /* borrowed, all four */
+    names = P.Tuple_GetItem(plan, 1);
+    lows = P.Tuple_GetItem(plan, 2);
+    highs = P.Tuple_GetItem(plan, 3);
+    if (P.Tuple_Size(names) != n || P.Tuple_Size(lows) != n || P.Tuple_Size(highs) != n) {
+        P.Err_Clear();
+        return 0;
+    }
+    slot->names = (PyObj **)calloc(nvr, sizeof *slot->names);
+    slot->lo = (double *)malloc(nvr * sizeof *slot->lo);
+    slot->hi = (double *)malloc(nvr * sizeof *slot->hi);
+    for (i = 0; slot->names != NULL && slot->lo != NULL && slot->hi != NULL && i <= nvr; i++) {
+        if (i == nvr) { /* every bound read: take the references */
+            for (i = 0; i < nvr; i++) {
+                slot->names[i] = P.Tuple_GetItem(names, (shim_ssize_t)i);
+                P.IncRef(slot->names[i]);
+            }
+            P.IncRef(fn);
+            slot->fn = fn;
+            slot->nvr = nvr;
+            return 1;
+        }
+        slot->lo[i] = P.Float_AsDouble(P.Tuple_GetItem(lows, (shim_ssize_t)i));
+        slot->hi[i] = P.Float_AsDouble(P.Tuple_GetItem(highs, (shim_ssize_t)i));
+        if (P.Err_Occurred() != NULL)
+            break;
+    }
+    P.Err_Clear();
+    free(slot->names);
+    free(slot->lo);
+    free(slot->hi);
+    slot->names = NULL;
+    slot->lo = slot->hi = NULL;
+    return 0;
+}
+
+/* the prepared slot for (kind, vr[]), or NULL (no memory): its fn is Py_None
+ * (also when nothing could be prepared) for pythonfmu's path */
+static FastSlot *fast_lookup(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr)
+{
+    FastSlot *slot = s->fast.slots[kind], *chosen;
+    PyObj *refs, *method, *args, *plan, *fn = NULL;
     size_t i;
     int k;
     for (k = 0; k < FAST_SLOTS; k++)
         if (slot[k].fn != NULL && slot[k].nvr == nvr &&
             memcmp(slot[k].vr, vr, nvr * sizeof *vr) == 0)
-            return slot[k].fn;
-    refs = P.Tuple_New((shim_ssize_t)nvr);
-    for (i = 0; refs != NULL && i < nvr; i++)
-        P.Tuple_SetItem(refs, (shim_ssize_t)i, P.Long_FromUnsignedLong(vr[i]));
-    method = P.Object_GetAttrString(s->fast.port, kind < FAST_SET_REAL ? "reader" : "writer");
-    args = P.Tuple_New(2);
-    if (refs != NULL && method != NULL && args != NULL) {
-        P.Tuple_SetItem(args, 0, P.Unicode_FromString(FAST_KIND_NAME[kind]));
-        P.Tuple_SetItem(args, 1, refs); /* steals */
-        refs = NULL;
-        fn = P.Object_CallObject(method, args);
-    }
-    fast_decref(refs);
-    fast_decref(args);
-    fast_decref(method);
-    if (fn == NULL) {
-        P.Err_Clear();
-        P.IncRef(P.None);
-        fn = P.None;
-    }
+            return &slot[k];
     /* round robin over the slots; a host rarely uses more than a few sets */
     k = s->fast.next[kind];
     s->fast.next[kind] = (k + 1) % FAST_SLOTS;
-    fast_decref(slot[k].fn);
-    free(slot[k].vr);
-    slot[k].vr = (fmi2ValueReference *)malloc(nvr * sizeof *vr);
-    if (slot[k].vr == NULL) {
-        slot[k].fn = NULL;
-        slot[k].nvr = 0;
-        P.DecRef(fn);
-        return P.None;
+    chosen = &slot[k];
+    fast_slot_clear(chosen);
+    refs = P.Tuple_New((shim_ssize_t)nvr);
+    for (i = 0; refs != NULL && i < nvr; i++)
+        P.Tuple_SetItem(refs, (shim_ssize_t)i, P.Long_FromUnsignedLong(vr[i]));
+    args = P.Tuple_New(2);
+    if (refs != NULL && args != NULL) {
+        P.Tuple_SetItem(args, 0, P.Unicode_FromString(FAST_KIND_NAME[kind]));
+        P.Tuple_SetItem(args, 1, refs); /* steals */
+        refs = NULL;
+        if (kind >= FAST_SET_REAL) { /* inputs checked and set in C where they can be */
+            method = P.Object_GetAttr(s->fast.port, N.inputs);
+            plan = method != NULL ? P.Object_CallObject(method, args) : NULL;
+            if (plan == NULL || !fast_plan(chosen, plan, nvr))
+                P.Err_Clear();
+            fast_decref(plan);
+            fast_decref(method);
+        }
+        if (chosen->fn == NULL) {
+            method = P.Object_GetAttrString(s->fast.port, kind < FAST_SET_REAL ? "reader" : "writer");
+            fn = method != NULL ? P.Object_CallObject(method, args) : NULL;
+            fast_decref(method);
+        }
     }
-    memcpy(slot[k].vr, vr, nvr * sizeof *vr);
-    slot[k].nvr = nvr;
-    slot[k].fn = fn;
-    return fn;
+    fast_decref(refs);
+    fast_decref(args);
+    if (chosen->fn == NULL) {
+        if (fn == NULL) {
+            P.Err_Clear();
+            P.IncRef(P.None);
+            fn = P.None;
+        }
+        chosen->fn = fn;
+        chosen->nvr = nvr;
+    }
+    chosen->vr = (fmi2ValueReference *)malloc(nvr * sizeof *vr);
+    if (chosen->vr == NULL) {
+        fast_slot_clear(chosen);
+        return NULL;
+    }
+    memcpy(chosen->vr, vr, nvr * sizeof *vr);
+    return chosen;
 }
 
 /* fmi2GetReal / fmi2GetInteger: 1 if answered (*status set), 0 for pythonfmu's path */
 static int fast_get(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr,
                     void *value, fmi2Status *status)
 {
-    PyObj *fn, *r;
+    FastSlot *slot;
+    PyObj *r;
     size_t i;
     int g, ok = 1;
     if (!s->fast.on || nvr == 0)
         return 0;
     g = P.GILState_Ensure();
-    fn = fast_lookup(s, kind, vr, nvr);
-    r = fn != P.None ? P.Object_CallObject(fn, NULL) : NULL;
+    slot = fast_lookup(s, kind, vr, nvr);
+    r = slot != NULL && slot->fn != P.None ? P.Object_CallObject(slot->fn, NULL) : NULL;
     if (r == NULL || r == P.None) {
         ok = 0;
     } else {
@@ -1741,18 +1917,90 @@ static int fast_get(ShimInstance *s, int kind, const fmi2ValueReference vr[], si
     return ok;
 }
 
+/* Inputs checked and set in C (Port.inputs): what the glue's one-pass input writer
+ * (fast.py write_inputs) and its _after_put do when every value passes. 1 if
+ * answered (*status set); 0 (maybe with some values set, which the glue sets
+ * again) for the slot's fallback, the glue's own path, which checks, refuses and
+ * logs: the phase is not the stepComplete constant, a value is not finite or
+ * outside its input's declared range, or an attribute could not be set. */
+static int fast_set_inputs(ShimInstance *s, int kind, const FastSlot *slot, const void *value,
+                           const char *name, fmi2Status *status)
+{
+    PyObj *phase, *v, *refresh, *r, *error, *what;
+    size_t i;
+    int ok;
+    phase = P.Object_GetAttr(s->fast.slave, N.phase);
+    ok = phase != NULL && phase == s->fast.step_complete;
+    fast_decref(phase);
+    if (!ok) {
+        P.Err_Clear();
+        return 0;
+    }
+    for (i = 0; i < slot->nvr; i++) {
+        double x = kind == FAST_SET_REAL ? ((const fmi2Real *)value)[i]
+                                         : (double)((const fmi2Integer *)value)[i];
+        if (!isfinite(x) || x < slot->lo[i] || x > slot->hi[i])
+            return 0;
+    }
+    for (i = 0; i < slot->nvr; i++) {
+        v = kind == FAST_SET_REAL ? P.Float_FromDouble(((const fmi2Real *)value)[i])
+                                  : P.Long_FromLong(((const fmi2Integer *)value)[i]);
+        ok = v != NULL && P.Object_SetAttr(s->fast.model, slot->names[i], v) == 0;
+        fast_decref(v);
+        if (!ok) {
+            P.Err_Clear();
+            return 0;
+        }
+    }
+    /* _after_put in stepComplete: the model's refresh_outputs if it has one (an
+     * error other than AttributeError leaves getattr(model, name, None), and the
+     * glue, as on the Python path: fast_raised) */
+    refresh = P.Object_GetAttr(s->fast.model, N.refresh_outputs);
+    if (refresh == NULL) {
+        if (!P.Err_ExceptionMatches(*P.Exc_AttributeError)) {
+            *status = fast_raised(s, name);
+            return 1;
+        }
+        P.Err_Clear();
+    } else {
+        r = P.Object_CallObject(refresh, NULL);
+        P.DecRef(refresh);
+        if (r == NULL) { /* logged as _after_put logs it */
+            error = fast_exception();
+            what = P.Unicode_FromString(FAST_KIND_NAME[kind]);
+            r = error != NULL && what != NULL
+                    ? P.Object_CallMethodObjArgs(s->fast.port, N.refresh_failed, what, error, NULL)
+                    : NULL;
+            fast_decref(what);
+            fast_decref(error);
+            if (r == NULL) {
+                *status = fast_raised(s, name);
+                return 1;
+            }
+        }
+        P.DecRef(r);
+    }
+    if (P.Object_SetAttr(s->fast.slave, N.inputs_changed, P.False_) != 0)
+        P.Err_Clear();
+    *status = fmi2OK;
+    return 1;
+}
+
 /* fmi2SetReal / fmi2SetInteger: 1 if answered (*status set), 0 for pythonfmu's path */
 static int fast_set(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr,
                     const void *value, fmi2Status *status, const char *name)
 {
-    PyObj *fn, *values, *args, *r = NULL;
+    FastSlot *slot;
+    PyObj *values, *args, *r = NULL;
     size_t i;
     int g, answered = 0;
     if (!s->fast.on || nvr == 0)
         return 0;
     g = P.GILState_Ensure();
-    fn = fast_lookup(s, kind, vr, nvr);
-    if (fn != P.None) {
+    slot = fast_lookup(s, kind, vr, nvr);
+    if (slot != NULL && slot->names != NULL && fast_set_inputs(s, kind, slot, value, name, status)) {
+        answered = 1;
+    } else if (slot != NULL && slot->fn != P.None) {
         values = P.Tuple_New((shim_ssize_t)nvr);
         for (i = 0; values != NULL && i < nvr; i++)
             P.Tuple_SetItem(values, (shim_ssize_t)i,
@@ -1762,7 +2010,7 @@ static int fast_set(ShimInstance *s, int kind, const fmi2ValueReference vr[], si
         if (values != NULL && args != NULL) {
             P.Tuple_SetItem(args, 0, values); /* steals */
             values = NULL;
-            r = P.Object_CallObject(fn, args);
+            r = P.Object_CallObject(slot->fn, args);
             if (r == NULL) {
                 *status = fast_raised(s, name);
                 answered = 1;
@@ -1775,41 +2023,111 @@ static int fast_set(ShimInstance *s, int kind, const fmi2ValueReference vr[], si
         fast_decref(values);
         fast_decref(args);
         fast_decref(r);
-        P.Err_Clear();
-        if (answered)
-            fast_drain(s);
     }
+    P.Err_Clear();
+    if (answered)
+        fast_drain(s);
     P.GILState_Release(g);
     return answered;
+}
+
+/* The common fmi2DoStep in C: what the glue's do_step does when none of its checks
+ * has anything to say: the slave in the stepComplete constant, t and h finite,
+ * h > 0, h the step size it has already checked (refusal and warning asked for
+ * it: _checked_step, which a parameter set or a restored state clears), t the
+ * FMU's time within do_step's tolerance, the step's end not past the stop
+ * limit, no fault armed (fault_time < 0). Then the model's advance, the FMU's
+ * time moved on; an exception from advance is handled by Port.step_failed as
+ * do_step handles it. 1 if done (*status set), 0 for the glue's do_step, which
+ * checks again, refuses and logs. Every value is read from the slave at each
+ * call: nothing is cached here that Python could change. */
+static int fast_quick_step(ShimInstance *s, double t, double h, fmi2Status *status)
+{
+    PyObj *phase, *pt, *ph, *r, *end, *error;
+    double checked, now, limit, fault;
+    int ok;
+    if (!(h > 0.0 && h < INFINITY && t > -INFINITY && t < INFINITY))
+        return 0;
+    phase = P.Object_GetAttr(s->fast.slave, N.phase);
+    ok = phase != NULL && phase == s->fast.step_complete;
+    fast_decref(phase);
+    if (!ok) {
+        P.Err_Clear();
+        return 0;
+    }
+    if (!fast_float(s->fast.slave, N.checked_step, &checked) || checked != h)
+        return 0;
+    /* the same expressions as do_step's, in the same order: the same doubles */
+    if (!fast_float(s->fast.slave, N.time, &now) || fabs(t - now) > 1e-6 * h + 1e-12 * fabs(now))
+        return 0;
+    if (!fast_float(s->fast.slave, N.stop_limit, &limit) || t + h > limit)
+        return 0;
+    if (!fast_float(s->fast.model, N.fault_time, &fault) || fault >= 0.0)
+        return 0;
+    pt = P.Float_FromDouble(t);
+    ph = P.Float_FromDouble(h);
+    r = pt != NULL && ph != NULL ? P.Object_CallMethodObjArgs(s->fast.model, N.advance, pt, ph, NULL)
+                                 : NULL;
+    if (r != NULL) {
+        P.DecRef(r);
+        end = P.Float_FromDouble(t + h);
+        ok = end != NULL && P.Object_SetAttr(s->fast.slave, N.time, end) == 0;
+        fast_decref(end);
+        r = ok ? P.True_ : NULL;
+        if (r != NULL)
+            P.IncRef(r);
+    }
+    if (r == NULL) {
+        error = fast_exception();
+        r = error != NULL && pt != NULL
+                ? P.Object_CallMethodObjArgs(s->fast.port, N.step_failed, pt, error, NULL)
+                : NULL;
+        fast_decref(error);
+    }
+    fast_decref(pt);
+    fast_decref(ph);
+    if (r == NULL) {
+        *status = fast_raised(s, "fmi2DoStep");
+    } else {
+        *status = P.Object_IsTrue(r) == 1 ? fmi2OK : fmi2Discard;
+        P.DecRef(r);
+    }
+    return 1;
 }
 
 /* fmi2DoStep: 1 if answered (*status set) */
 static int fast_step(ShimInstance *s, double t, double h, fmi2Status *status)
 {
     PyObj *args, *r = NULL;
-    int g, answered = 0;
+    int g, answered = 1;
     if (!s->fast.on)
         return 0;
     g = P.GILState_Ensure();
-    args = P.Tuple_New(2);
-    if (args != NULL) {
-        P.Tuple_SetItem(args, 0, P.Float_FromDouble(t));
-        P.Tuple_SetItem(args, 1, P.Float_FromDouble(h));
-        r = P.Object_CallObject(s->fast.step, args);
-        answered = 1;
-        if (r == NULL) {
-            *status = fast_raised(s, "fmi2DoStep");
+    if (!fast_quick_step(s, t, h, status)) {
+        args = P.Tuple_New(2);
+        if (args == NULL) {
+            answered = 0;
         } else {
-            /* as pythonfmu: do_step's False is fmi2Discard */
-            *status = P.Object_IsTrue(r) == 1 ? fmi2OK : fmi2Discard;
-            s->fast.stepped = 1;
-            s->fast.last_ok_end = *status == fmi2OK ? t + h : t;
+            P.Tuple_SetItem(args, 0, P.Float_FromDouble(t));
+            P.Tuple_SetItem(args, 1, P.Float_FromDouble(h));
+            r = P.Object_CallObject(s->fast.step, args);
+            if (r == NULL) {
+                *status = fast_raised(s, "fmi2DoStep");
+            } else {
+                /* as pythonfmu: do_step's False is fmi2Discard */
+                *status = P.Object_IsTrue(r) == 1 ? fmi2OK : fmi2Discard;
+            }
+            fast_decref(r);
+            fast_decref(args);
         }
-        fast_decref(r);
-        fast_decref(args);
-        P.Err_Clear();
-        fast_drain(s);
     }
+    if (answered && *status != fmi2Fatal) {
+        s->fast.stepped = 1;
+        s->fast.last_ok_end = *status == fmi2OK ? t + h : t;
+    }
+    P.Err_Clear();
+    if (answered)
+        fast_drain(s);
     P.GILState_Release(g);
     return answered;
 }

@@ -29,6 +29,7 @@ one fixed name because every FMU bundles ``components`` under its own name
 """
 from __future__ import annotations
 
+import math
 import operator
 import sys
 import threading
@@ -71,6 +72,50 @@ class Port:
         self.instance_name = slave.instance_name
         self.log_queue = slave.log_queue  # pythonfmu's list of LogMsg (status, category, msg)
         self.step = slave.do_step  # the slave's do_step: the glue's, with all its checks
+        # what the shim's checks in C read (status_shim.c "Fast path"): the model object is
+        # made once, in attach; the phase strings are the constants of states.py, which
+        # the shim compares by identity (any other object: the Python path decides)
+        self.model = slave.model
+        self.step_complete = states.STEP_COMPLETE
+
+    def inputs(self, kind: str, vrs: tuple):
+        """For ``vrs`` all Real or all Integer inputs that declare no choices, what the shim
+        needs to check and set them in C (the common case of a master's transfers):
+        ``(fallback, names, lows, highs)``, the attribute names and each input's declared
+        range as floats (-inf/inf where none; only exact ones, else None), and the writer
+        the shim calls whenever a value fails a check, the phase is not stepComplete or an
+        attribute cannot be set: ``writer(kind, vrs)``, the glue's own path, which refuses
+        and logs. None: no such plan, the shim uses ``writer``."""
+        specs = self.slave._by_vr.get(kind)
+        if kind not in ("real", "integer") or not vrs or specs is None:
+            return None
+        chosen = tuple(specs.get(vr) for vr in vrs)
+        if any(spec is None or spec.kind != "input" or spec.choices for spec in chosen):
+            return None
+        bounds = [(-math.inf if spec.min is None else spec.min, math.inf if spec.max is None else spec.max)
+                  for spec in chosen]
+        if any(float(b) != b for pair in bounds for b in pair):  # a bound no double holds exactly
+            return None
+        fallback = self.writer(kind, vrs)
+        if fallback is None:
+            return None
+        return (fallback, tuple(sys.intern(spec.name) for spec in chosen),
+                tuple(float(lo) for lo, _ in bounds), tuple(float(hi) for _, hi in bounds))
+
+    def refresh_failed(self, kind: str, error: BaseException) -> None:
+        """The model's refresh_outputs, called by the shim after it set inputs, raised
+        ``error``: logged as the glue's ``_after_put`` logs it (a BaseException that is
+        not an Exception goes on, as it leaves ``_after_put``)."""
+        if not isinstance(error, Exception):
+            raise error
+        self.slave._log_failure("refresh outputs after set" + kind.capitalize(), error, error.__traceback__)
+
+    def step_failed(self, current_time: float, error: BaseException) -> bool:
+        """The model's advance, called by the shim's fast stepper, raised ``error``: what
+        the glue's ``do_step`` does then (False: fmi2Discard, the error logged)."""
+        if not isinstance(error, Exception):
+            raise error
+        return self.slave._step_failed(current_time, error, error.__traceback__)
 
     def reader(self, kind: str, vrs: tuple):
         """A callable returning the values of ``vrs`` (a tuple, or the value itself for
@@ -149,7 +194,10 @@ def _input_writer(slave, kind: str, chosen: tuple, write):
         try:
             for name, value in zip(names, values):
                 setattr(model, name, value)
+            refused = False
         except Exception:  # noqa: BLE001 - the glue's path sets them again, reporting what raised
+            refused = True
+        if refused:  # outside the except: its traceback then has no "during handling" part
             return write(values)
         slave._inputs_changed = True
         after_put(kind)

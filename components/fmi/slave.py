@@ -51,6 +51,8 @@ _INVALID = "invalid serialized FMU state"
 _STEP_COMPLETE, _INF = states.STEP_COMPLETE, math.inf  # looked up on every fmi2DoStep
 
 
+_CURRENT = object()  # _log_failure: the traceback of the exception being handled
+
 _STATE_KEYS = ("values", "model", "phase", "start_time", "stop_time", "initial_outputs", "time")
 
 
@@ -194,13 +196,19 @@ class _SlaveMethods:
             self._log_failure(what, error)
         return failure
 
-    def _log_failure(self, what: str, error: Exception) -> None:
-        """What ``_guarded`` does with an exception (call it inside the ``except``)."""
+    def _log_failure(self, what: str, error: Exception, tb=_CURRENT) -> None:
+        """What ``_guarded`` does with an exception: inside the ``except`` with the
+        traceback being handled, or with ``tb``, the traceback from the frame of the
+        callable that raised (``error.__traceback__.tb_next`` in the frame that caught
+        it; ``error.__traceback__`` where C called it, the status shim's fast path), so
+        that both paths log the same text."""
         if isinstance(error, ParameterError):
             self.log_error(f"{self.instance_name}: {what}: {error}")
             return
         self._phase = states.ERROR if self._phase == states.STEP_COMPLETE else self._phase
-        self.log_error(f"{self.instance_name}: {what} failed:\n{traceback.format_exc()}")
+        text = traceback.format_exc() if tb is _CURRENT else "".join(
+            traceback.format_exception(type(error), error, tb))
+        self.log_error(f"{self.instance_name}: {what} failed:\n{text}")
 
     # ------------------------------------------------------------------ FMI calls
     def _allowed(self, call: str) -> bool:
@@ -306,13 +314,18 @@ class _SlaveMethods:
             model.advance(current_time, step_size)
             self._time = current_time + step_size
             return True
-        except ParameterError as error:
-            self._phase = states.ERROR
+        except Exception as error:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
+            return self._step_failed(current_time, error, error.__traceback__.tb_next)
+
+    def _step_failed(self, current_time: float, error: Exception, tb) -> bool:
+        """A step whose model raised (``tb``: from the frame that raised, as in
+        ``_log_failure``; the status shim's fast stepper calls this too): stays in error."""
+        self._phase = states.ERROR
+        if isinstance(error, ParameterError):
             self.log_error(f"{self.instance_name}: do_step at t = {current_time!r}: {error}")
-        except Exception:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
-            self._phase = states.ERROR
-            self.log_error(f"{self.instance_name}: do_step at t = {current_time!r} failed:\n"
-                           f"{traceback.format_exc()}")
+        else:
+            text = "".join(traceback.format_exception(type(error), error, tb))
+            self.log_error(f"{self.instance_name}: do_step at t = {current_time!r} failed:\n{text}")
         return False
 
     def terminate(self):
@@ -387,7 +400,8 @@ class _SlaveMethods:
             try:
                 refresh()
             except Exception as error:  # noqa: BLE001 - nothing may reach pythonfmu's C layer
-                self._log_failure("refresh outputs after set" + kind.capitalize(), error)
+                self._log_failure("refresh outputs after set" + kind.capitalize(), error,
+                                  error.__traceback__.tb_next)
         self._inputs_changed = False
 
     def set_real(self, vrs, values):

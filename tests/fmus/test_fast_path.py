@@ -268,3 +268,302 @@ def test_a_restored_fmu_state_brings_back_its_stop_time_for_the_steps_that_follo
     other.do_step(0.4, 0.2)
     assert any(status == 3 and "past the stopTime 0.5 s" in m for status, m in _said(other))
     assert other.model.y == 0.0
+
+
+# ------------------------------------------------------------------ the checks the shim makes in C
+# Each test runs the same calls on the fast path (inputs checked and set in C, the common
+# fmi2DoStep in C) and on pythonfmu's path (the glue's own methods) and asserts that both
+# give the same statuses, values and log messages, to the character.
+def _twins(monkeypatch, logs, run):
+    """``run()`` (which returns what it observed) on the fast path, then on pythonfmu's
+    path: [(observed, messages)] for both."""
+    out = []
+    for no_fast_path in ("", "1"):
+        monkeypatch.setenv("NFAD_FMU_NO_FAST_PATH", no_fast_path)
+        logs.clear()
+        observed = run()
+        out.append((observed, [(status, m) for who, status, m in logs if who == "twin"]))
+    return out
+
+
+def _model_classes(built_fmus, name="ShipPlant"):
+    """The model classes ``name`` of the FMUs' bundled packages in this interpreter (one
+    instantiation imports them; pythonfmu FMUs run in the host's interpreter)."""
+    host.Instance(built_fmus["ShipPlant"], "importer").close()
+    host.Instance(built_fmus["NfadAutopilot"], "importer").close()
+    found = [getattr(m, name) for n, m in list(sys.modules.items())
+             if n.startswith("nfad_") and ".models." in n and isinstance(getattr(m, name, None), type)
+             and getattr(m, name).__module__ == n]
+    assert found, f"no bundled model class {name}"
+    return found
+
+
+def _statuses(calls):
+    return [host.status_of(fn, *args) for fn, *args in calls]
+
+
+def _stepped(built_fmus, stop=None, start_values=None):
+    ship = host.Instance(built_fmus["ShipPlant"], "twin")
+    ship.slave.setupExperiment(startTime=0.0, stopTime=stop)
+    ship.slave.enterInitializationMode()
+    for name, value in (start_values or {}).items():
+        ship.set(name, value)
+    ship.slave.exitInitializationMode()
+    ship.slave.doStep(0.0, 0.1)  # the glue checks this step size: the next ones may be done in C
+    ship.slave.doStep(0.1, 0.1)
+    return ship
+
+
+def test_inputs_set_in_C_give_the_values_outputs_and_status_of_the_glues_own_path(built_fmus, logs, monkeypatch):
+    names = ["rudder_order", "disturbance_rudder", "heading_disturbance"]
+
+    def run():
+        ship = _stepped(built_fmus)
+        refs = [ship.vars[n].valueReference for n in names]
+        seen = []
+        for values in ([0.05, 0.01, 0.02], [-0.3, 0.0, 1e-300], [0.2, -0.01, -0.02]):
+            seen.append(host.status_of(ship.slave.setReal, refs, values))
+            seen.append(ship.get_many(names + ["heading_measured", "heading"]))
+            seen.append(host.status_of(ship.slave.doStep, 0.2 + 0.1 * (len(seen) // 3), 0.1))
+        seen.append(ship.get_many(names + ["heading_measured", "heading", "yaw_rate"]))
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said == []
+    assert fast[1][3] == fast[1][4] + 0.02  # the outputs follow the inputs set (refresh_outputs)
+
+
+@pytest.mark.parametrize("value", [0.7, -0.61, math.nan, -math.inf, 0.6, -0.6])
+def test_an_inputs_declared_range_is_checked_in_C_with_the_glues_refusal_and_message(
+        built_fmus, logs, monkeypatch, value):
+    for cls in _model_classes(built_fmus):  # rudder_order declares -0.6 <= rudder_order <= 0.6
+        monkeypatch.setattr(cls, "VARIABLES", [dict(v, min=-0.6, max=0.6) if v["name"] == "rudder_order" else v
+                                               for v in cls.VARIABLES])
+
+    def run():
+        ship = _stepped(built_fmus)
+        ship.set("rudder_order", 0.1)
+        seen = [host.status_of(ship.set, "rudder_order", value), ship.get("rudder_order")]
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said
+    if -0.6 <= value <= 0.6:
+        assert fast == [0, value] and fast_said == []
+    else:
+        assert fast == [3, 0.1]
+        assert [m for _, m in fast_said] == [f"twin: refused rudder_order = {value!r}: " + (
+            "must be a finite number" if not math.isfinite(value) else
+            "must be <= 0.6" if value > 0 else "must be >= -0.6")]
+
+
+def test_an_input_whose_attribute_refuses_the_value_is_left_to_the_glue_which_logs_the_traceback(
+        built_fmus, logs, monkeypatch):
+    def store(model, value):
+        if value == 0.5:
+            raise ValueError("no 50% disturbance here")
+        model.__dict__["heading_disturbance"] = value
+    for cls in _model_classes(built_fmus):
+        monkeypatch.setattr(cls, "heading_disturbance",
+                            property(lambda model: model.__dict__.get("heading_disturbance", 0.0), store),
+                            raising=False)
+
+    def run():
+        ship = _stepped(built_fmus)
+        refs = [ship.vars[n].valueReference for n in ("rudder_order", "heading_disturbance")]
+        seen = [host.status_of(ship.slave.setReal, refs, [0.1, 0.25]),
+                host.status_of(ship.slave.setReal, refs, [0.2, 0.5]),
+                ship.get_many(["rudder_order", "heading_disturbance", "heading_measured"])]
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said
+    assert fast[:2] == [0, 3] and fast[2][:2] == [0.2, 0.25]
+    (status, text), = fast_said
+    assert status == 3 and text.startswith("twin: setReal heading_disturbance failed:\nTraceback")
+    assert text.endswith("ValueError: no 50% disturbance here\n")
+
+
+def test_a_refresh_of_the_outputs_that_raises_after_inputs_set_in_C_is_the_glues_error(
+        built_fmus, logs, monkeypatch):
+    def broken(model):
+        raise RuntimeError("refresh broke at 100%")
+
+    classes = _model_classes(built_fmus)
+
+    def run():
+        ship = _stepped(built_fmus)
+        with monkeypatch.context() as patch:
+            for cls in classes:
+                patch.setattr(cls, "refresh_outputs", broken)
+            seen = [host.status_of(ship.set, "rudder_order", 0.1)]
+        seen += [host.status_of(ship.slave.doStep, 0.2, 0.1), ship.get("rudder_order")]
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow == [3, 3, 0.1] and fast_said == slow_said
+    texts = [m for _, m in fast_said]
+    assert texts[0].startswith("twin: refresh outputs after setReal failed:\nTraceback (most recent call last):\n")
+    assert "in broken" in texts[0] and texts[0].endswith("RuntimeError: refresh broke at 100%\n")
+    assert "fmi2DoStep is not allowed in state error" in texts[1]
+
+
+def test_inputs_of_a_model_without_refresh_outputs_are_set_in_C_as_the_glue_sets_them(
+        built_fmus, logs, monkeypatch):
+    def run():
+        pilot = host.Instance(built_fmus["NfadAutopilot"], "twin").initialize()
+        seen = []
+        for k, (setpoint, heading) in enumerate([(0.1, 0.0), (0.1, 0.02), (-0.2, 0.05)]):
+            seen.append(host.status_of(pilot.slave.setReal, [pilot.vars["heading_setpoint"].valueReference,
+                                                             pilot.vars["heading_measured"].valueReference],
+                                       [setpoint, heading]))
+            seen.append(pilot.get_many(["heading_setpoint", "heading_measured", "rudder_order"]))
+            seen.append(host.status_of(pilot.slave.doStep, 0.1 * k, 0.1))
+        pilot.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said
+    assert fast[-2][:2] == [-0.2, 0.05]
+
+
+def test_inputs_after_a_restored_serialized_state_take_the_glues_path_and_agree(built_fmus, logs, monkeypatch):
+    # the restored phase is a string read from JSON, not states.STEP_COMPLETE: the shim's
+    # identity test fails and the glue decides, with the same result
+    def run():
+        ship = _stepped(built_fmus)
+        state = ship.slave.getFMUstate()
+        blob = ship.slave.serializeFMUstate(state)
+        ship.slave.freeFMUstate(state)
+        restored = ship.slave.deSerializeFMUstate(blob)
+        ship.slave.doStep(0.2, 0.1)
+        ship.slave.setFMUstate(restored)
+        ship.slave.freeFMUstate(restored)
+        seen = [host.status_of(ship.set, "rudder_order", 0.3), host.status_of(ship.set, "rudder_order", math.nan)]
+        seen += [host.status_of(ship.slave.doStep, 0.2, 0.1), host.status_of(ship.slave.doStep, 0.3, 0.1)]
+        seen += [ship.get_many(["rudder_order", "heading", "yaw_rate"])]
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said
+    assert fast[:4] == [0, 3, 0, 0] and fast[4][0] == 0.3
+
+
+def test_steps_done_in_C_give_the_glues_values_and_last_successful_time(built_fmus, logs, monkeypatch):
+    def run():
+        ship = _stepped(built_fmus)
+        ship.set("rudder_order", 0.2)
+        seen = []
+        for k in range(2, 40):
+            seen.append(host.status_of(ship.slave.doStep, k * 0.1, 0.1))
+            seen.append(ship.get_many(["heading", "yaw_rate", "rudder_angle"]))
+        when = ctypes.c_double(-1.0)
+        seen.append(ship.slave._functions["fmi2GetRealStatus"](ship.slave.component, 2, ctypes.byref(when)))
+        seen.append(when.value)
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said == []
+    assert fast[-2:] == [0, 0.1 * 39 + 0.1] and fast[-3][0] != 0.0
+
+
+def test_a_step_from_the_wrong_time_is_refused_with_the_glues_message_and_changes_nothing(
+        built_fmus, logs, monkeypatch):
+    def run():
+        ship = _stepped(built_fmus)
+        before = ship.get_many(["heading", "yaw_rate"])
+        seen = _statuses([(ship.slave.doStep, 0.5, 0.1), (ship.slave.doStep, 0.2 + 1e-6, 0.1)])
+        seen += [ship.get_many(["heading", "yaw_rate"]) == before]
+        seen += _statuses([(ship.slave.doStep, 0.2 + 1e-9, 0.1), (ship.slave.doStep, 0.3 + 1e-9, 0.1)])
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow == [3, 3, True, 0, 0] and fast_said == slow_said
+    assert len(fast_said) == 2 and all("currentCommunicationPoint" in m for _, m in fast_said)
+
+
+def test_a_step_of_the_checked_size_past_the_stop_time_is_refused_as_the_glue_refuses_it(
+        built_fmus, logs, monkeypatch):
+    def run():
+        ship = _stepped(built_fmus, stop=0.35)
+        seen = _statuses([(ship.slave.doStep, 0.2, 0.1), (ship.slave.doStep, 0.3, 0.1),
+                          (ship.slave.doStep, 0.3, 0.05)])
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow == [0, 3, 0] and fast_said == slow_said
+    assert [m for _, m in fast_said] == ["twin: fmi2DoStep refused: the step from t = 0.3 s by "
+                                         "0.1 s ends past the stopTime 0.35 s given to fmi2SetupExperiment "
+                                         "(FMI 2.0 section 2.1.6); nothing changed"]
+
+
+@pytest.mark.parametrize("t, h", [(0.2, math.nan), (math.nan, 0.1), (0.2, math.inf), (0.2, -0.1), (0.2, 0.0)])
+def test_a_non_finite_or_non_positive_step_is_refused_by_the_glue_on_both_paths(
+        built_fmus, logs, monkeypatch, t, h):
+    def run():
+        ship = _stepped(built_fmus)
+        seen = _statuses([(ship.slave.doStep, t, h), (ship.slave.doStep, 0.2, 0.1)])
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow == [3, 0] and fast_said == slow_said
+    assert len(fast_said) == 1 and "must be finite and > 0" in fast_said[0][1]
+
+
+def test_a_new_step_size_or_a_parameter_set_sends_the_step_to_the_glue_which_checks_it_again(
+        built_fmus, logs, monkeypatch):
+    def run():
+        ship = _stepped(built_fmus)
+        t, seen = 0.2, []
+        for h in (0.1, 0.3, 0.3, 2000.0, 0.1):
+            seen.append(host.status_of(ship.slave.doStep, t, h))
+            t += h if seen[-1] == 0 else 0.0
+        seen.append(host.status_of(ship.set, "K", 0.1))
+        seen += [host.status_of(ship.slave.doStep, t, 0.1), ship.get_many(["heading", "yaw_rate", "nomoto_K"])]
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said
+
+
+def test_a_fault_armed_for_later_sends_every_step_to_the_glue_and_strikes_on_time(built_fmus, logs, monkeypatch):
+    def run():
+        ship = _stepped(built_fmus, start_values={"fault_time": 0.5, "fault_kind": "error"})
+        seen = _statuses([(ship.slave.doStep, 0.1 * k, 0.1) for k in range(2, 7)])
+        seen += [ship.get("heading")]
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast[:5] == [0, 0, 0, 3, 3] and fast_said == slow_said
+    assert "injected fault (error) at t = 0.5 s" in fast_said[0][1]
+
+
+@pytest.mark.parametrize("error", ["ParameterError", "RuntimeError"])
+def test_a_model_advance_that_raises_in_a_step_done_in_C_is_the_glues_error_with_its_message(
+        built_fmus, logs, monkeypatch, error):
+    classes = _model_classes(built_fmus)
+
+    def run():
+        ship = _stepped(built_fmus)
+        with monkeypatch.context() as patch:
+            for cls in classes:
+                errors = sys.modules[cls.__module__.rsplit(".", 1)[0] + ".errors"]  # the FMU's own
+
+                def advance(model, t, h, errors=errors):
+                    if error == "ParameterError":
+                        raise errors.ParameterError("sea", t, "boiled over (100%)")
+                    raise RuntimeError(f"the sea boiled over at {t!r} s (100%)")
+                patch.setattr(cls, "advance", advance)
+            seen = _statuses([(ship.slave.doStep, 0.2, 0.1)])
+        seen += _statuses([(ship.slave.doStep, 0.2, 0.1)])
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow == [3, 3] and fast_said == slow_said
+    text = fast_said[0][1]
+    if error == "ParameterError":
+        assert text == "twin: do_step at t = 0.2: sea = 0.2: boiled over (100%)"
+    else:
+        assert text.startswith("twin: do_step at t = 0.2 failed:\nTraceback (most recent call last):\n")
+        assert "in advance" in text and "in do_step" not in text
+        assert text.endswith("RuntimeError: the sea boiled over at 0.2 s (100%)\n")
+    assert "fmi2DoStep is not allowed in state error" in fast_said[1][1]
