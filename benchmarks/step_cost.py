@@ -15,7 +15,7 @@ benchmarks/course_change.py measures):
 * master: everything else (events, triggers, scheduling, bookkeeping).
 
 A benchmark, not a test: figures depend on the machine. Usage:
-    python benchmarks/step_cost.py [--stop 1000] [--fmus fmus]
+    python benchmarks/step_cost.py [--stop 1000] [--fmus fmus] [--calls-only] [--before OTHER_FMUS]
 """
 from __future__ import annotations
 
@@ -198,9 +198,13 @@ def per_call_fmpy(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
 
 def per_call_c_fmu(fmus: Path, n: int, repeats: int) -> dict:
     """The same raw fmpy calls into a C FMU (tests/thirdparty LinearNomotoShip, its
-    compute a few multiplications): what fmpy's ctypes call itself costs any FMU."""
+    compute a few multiplications) and into a library whose FMI functions do nothing
+    (compiled here, given the argtypes and restype fmpy gave the C FMU's functions):
+    the second is what fmpy's ctypes call itself costs any FMU, the floor; the first
+    minus the floor is LinearNomotoShip's own work."""
     import ctypes
     import shutil
+    import subprocess
 
     import fmpy
     from fmpy.fmi2 import FMU2Slave
@@ -217,29 +221,63 @@ def per_call_c_fmu(fmus: Path, n: int, repeats: int) -> dict:
     slave.setupExperiment(startTime=0.0)
     slave.enterInitializationMode()
     slave.exitInitializationMode()
-    c, f = slave.component, slave._functions
-    one_r = (ctypes.c_double * 1)()
+    (where / "null.c").write_text(NULL_FMU)
+    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", "-o", str(where / "null.so"), str(where / "null.c")], check=True)
+    null = ctypes.CDLL(str(where / "null.so"))
+    for name in CALLS:  # fmpy's own prototypes for each function
+        getattr(null, name).argtypes = slave._functions[name].argtypes
+        getattr(null, name).restype = slave._functions[name].restype
+    one_r, one_i = (ctypes.c_double * 1)(), (ctypes.c_int * 1)()
     get_vr, set_vr = (ctypes.c_uint * 1)(vr["psi_deg"]), (ctypes.c_uint * 1)(vr["delta_cmd_deg"])
-    t = [0.0]
-
-    def step():
-        t[0] += 0.1
-        return f["fmi2DoStep"](c, t[0] - 0.1, 0.1, 1)
-    calls = {"fmi2GetReal": lambda: f["fmi2GetReal"](c, get_vr, 1, one_r),
-             "fmi2SetReal": lambda: f["fmi2SetReal"](c, set_vr, 1, one_r), "fmi2DoStep": step}
     out = {}
-    for name, call in calls.items():
-        best = math.inf
-        for _ in range(repeats):
-            start = time.thread_time()
-            for _ in range(n):
-                call()
-            best = min(best, (time.thread_time() - start) / n)
-        out[name] = best * 1e9
+    for label, c, f in (("C FMU", slave.component, slave._functions),
+                        ("no-op", None, {name: getattr(null, name) for name in CALLS})):
+        t = [0.0]
+
+        def step(f=f, c=c, t=t):
+            t[0] += 0.1
+            return f["fmi2DoStep"](c, t[0] - 0.1, 0.1, 1)
+        calls = {"fmi2GetReal": lambda f=f, c=c: f["fmi2GetReal"](c, get_vr, 1, one_r),
+                 "fmi2SetReal": lambda f=f, c=c: f["fmi2SetReal"](c, set_vr, 1, one_r),
+                 "fmi2GetInteger": lambda f=f, c=c: f["fmi2GetInteger"](c, get_vr, 1, one_i),
+                 "fmi2DoStep": step}
+        for name, call in calls.items():
+            if label == "C FMU" and name == "fmi2GetInteger":
+                continue  # LinearNomotoShip has no Integer variable
+            best = math.inf
+            for _ in range(repeats):
+                start = time.thread_time()
+                for _ in range(n):
+                    call()
+                best = min(best, (time.thread_time() - start) / n)
+            out[f"{label} {name}"] = best * 1e9
     slave.terminate()
     slave.freeInstance()
     shutil.rmtree(where, ignore_errors=True)
     return out
+
+
+NULL_FMU = """
+#include <stddef.h>
+int fmi2GetReal(void *c, const unsigned *vr, size_t n, double *v) { (void)c; (void)vr; (void)n; (void)v; return 0; }
+int fmi2SetReal(void *c, const unsigned *vr, size_t n, const double *v) { (void)c; (void)vr; (void)n; (void)v; return 0; }
+int fmi2GetInteger(void *c, const unsigned *vr, size_t n, int *v) { (void)c; (void)vr; (void)n; (void)v; return 0; }
+int fmi2DoStep(void *c, double t, double h, int b) { (void)c; (void)t; (void)h; (void)b; return 0; }
+"""
+
+
+_EXE: list = []
+
+
+def _chost_exe() -> Path:
+    """benchmarks/chost_calls.c, compiled once per run."""
+    import subprocess
+    if not _EXE:
+        exe = Path(tempfile.mkdtemp(prefix="step_cost_exe_")) / "chost_calls"
+        subprocess.run(["gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
+                        str(ROOT / "benchmarks" / "chost_calls.c"), "-ldl"], check=True)
+        _EXE.append(exe)
+    return _EXE[0]
 
 
 def per_call_chost(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
@@ -248,9 +286,7 @@ def per_call_chost(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
     import shutil
     import subprocess
     where, guid, vrs = _ship(fmus)
-    exe = where / "chost_calls"
-    subprocess.run(["gcc", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
-                    str(ROOT / "benchmarks" / "chost_calls.c"), "-ldl"], check=True)
+    exe = _chost_exe()
     env = dict(os.environ)
     env.pop("NFAD_FMU_NO_FAST_PATH", None)
     if not fast:
@@ -263,13 +299,13 @@ def per_call_chost(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
     return {line.split()[0]: min(map(float, line.split()[1:])) for line in run.stdout.splitlines()}
 
 
-def per_step_ecos(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
+def per_step_ecos(fmus: Path, fast: bool, n: int, repeats: int, fmu: Path | None = None) -> dict:
     """us per ecos step of ShipPlant alone (its fmi2DoStep and the reads ecos makes each
-    step), least batch mean."""
+    step), least batch mean; ``fmu``: another FMU instead (the C FMU, for ecos's own cost)."""
     import ecospy
     _fast_env(fast)
     structure = ecospy.EcosSimulationStructure()
-    structure.add_model("ship", fmus / "ShipPlant.fmu", 0.1)
+    structure.add_model("ship", fmu or fmus / "ShipPlant.fmu", 0.1)
     sim = ecospy.EcosSimulation(structure=structure, step_size=0.1)
     try:
         sim.init()
@@ -287,20 +323,64 @@ def per_step_ecos(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
     return {"ecos step (1 FMU)": best * 1e9}
 
 
-def per_call_report(fmus: Path, n: int = 2000, repeats: int = 15) -> None:
+HOSTS = (("fmpy (ctypes)", per_call_fmpy), ("C host", per_call_chost), ("ecos (ecospy)", per_step_ecos))
+TARGET_US = 1.5  # issue 13: each FMI call <= 1.5 us in fmpy, ecos and a C host
+
+
+def per_call_report(fmus: Path, n: int = 2000, repeats: int = 15, before: Path | None = None,
+                    rounds: int = 5) -> None:
+    """Per-call costs in the three hosts. With ``before`` (the FMUs of another build, e.g.
+    main's): both builds measured in turn, ``rounds`` times (the same load for both),
+    mean and spread (min-max) of the rounds' figures."""
     print(f"  per call, ShipPlant, the model's advance/refresh_outputs made no-ops; CPU time of the "
           f"calling thread (other processes' load excluded), least mean of {repeats} batches of {n}; "
           f"fast path | pythonfmu's path (NFAD_FMU_NO_FAST_PATH=1):")
-    for host, measure in (("fmpy (ctypes)", per_call_fmpy), ("C host", per_call_chost),
-                          ("ecos (ecospy)", per_step_ecos)):
-        fast, slow = measure(fmus, True, n, repeats), measure(fmus, False, n, repeats)
-        print("    " + host + ": " + "; ".join(f"{name} {fast[name] / 1e3:.2f} | {slow[name] / 1e3:.2f} us"
-                                              for name in fast))
+    builds = [("after", fmus)] if before is None else [("before", before.resolve()), ("after", fmus)]
+    figures: dict = defaultdict(list)  # (build, host, call) -> [ns per round]
+    for _ in range(rounds if before is not None else 1):
+        for build, where in builds:
+            for host, measure in HOSTS:
+                for call, ns in measure(where, True, n, repeats).items():
+                    figures[build, host, call].append(ns)
+    for host, measure in HOSTS:
+        slow = measure(fmus, False, n, repeats)
+        parts = []
+        for call in slow:
+            after = figures["after", host, call]
+            text = f"{call} {_spread(after)} | {slow[call] / 1e3:.2f} us"
+            if before is not None:
+                was = figures["before", host, call]
+                text += f" (before {_spread(was)}: x{sum(was) / sum(after):.2f} faster)"
+            parts.append(text)
+        print(f"    {host}: " + "; ".join(parts))
     reference = per_call_c_fmu(fmus, n, repeats)
     if reference:
-        print("    for reference, fmpy (ctypes) into a C FMU (thirdparty LinearNomotoShip): "
-              + "; ".join(f"{name} {value / 1e3:.2f} us" for name, value in reference.items())
-              + ": fmpy's own cost per call, which no FMU can go below")
+        floor = {k.split()[1]: v for k, v in reference.items() if k.startswith("no-op")}
+        c_fmu = {k.split()[2]: v for k, v in reference.items() if k.startswith("C FMU")}
+        print("    fmpy (ctypes) into a library whose FMI functions do nothing (fmpy's argtypes): "
+              + "; ".join(f"{k} {v / 1e3:.2f} us" for k, v in floor.items())
+              + ": fmpy's own cost per call, the floor no FMU goes below")
+        print("    fmpy (ctypes) into a C FMU (thirdparty LinearNomotoShip): "
+              + "; ".join(f"{k} {v / 1e3:.2f} us (its own work {(v - floor[k]) / 1e3:+.2f})"
+                          for k, v in c_fmu.items()))
+        ecos_c = per_step_ecos(fmus, True, n, repeats, fmu=fmus / "thirdparty" / "LinearNomotoShip.fmu")
+        print(f"    ecos, one step of the C FMU LinearNomotoShip alone: "
+              f"{ecos_c['ecos step (1 FMU)'] / 1e3:.2f} us (ecos's own cost per step and its reads)")
+    worst = {host: max(_mean(figures["after", host, call]) for call in
+                       {c for b, h, c in figures if h == host}) for host, _ in HOSTS}
+    print(f"  target each call <= {TARGET_US} us, fast path: " + "; ".join(
+        f"{host} worst {value / 1e3:.2f} us ({'met' if value / 1e3 <= TARGET_US else 'missed'})"
+        for host, value in worst.items()))
+
+
+def _mean(values) -> float:
+    return sum(values) / len(values)
+
+
+def _spread(values) -> str:
+    if len(values) == 1:
+        return f"{values[0] / 1e3:.2f}"
+    return f"{_mean(values) / 1e3:.2f} [{min(values) / 1e3:.2f}-{max(values) / 1e3:.2f}]"
 
 
 def main(argv=None) -> int:
@@ -308,6 +388,10 @@ def main(argv=None) -> int:
     parser.add_argument("--stop", type=float, default=1000.0)
     parser.add_argument("--fmus", type=Path, default=ROOT / "fmus")
     parser.add_argument("--no-calls", action="store_true", help="skip the per-call costs per host")
+    parser.add_argument("--calls-only", action="store_true", help="only the per-call costs per host")
+    parser.add_argument("--before", type=Path, default=None,
+                        help="the FMUs of another build (e.g. main's): per-call costs of both, interleaved")
+    parser.add_argument("--rounds", type=int, default=5, help="with --before: rounds of both builds")
     parser.add_argument("--overhead-only", action="store_true",
                         help="only the master and the FMI path with the models made no-ops")
     parser.add_argument("--tree", type=Path, default=None,
@@ -315,6 +399,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     from cosim.core import instance, scenario, simulation
 
+    if args.calls_only:
+        per_call_report(args.fmus.resolve(), before=args.before, rounds=args.rounds)
+        return 0
     sc = scenario.load(ROOT / "scenarios" / "course_change.toml").model_copy(update={"stop_time": args.stop})
     if args.overhead_only:
         overhead = {log: _no_model_run(sc, args.fmus.resolve(), log) for log in (True, False)}
@@ -368,7 +455,7 @@ def main(argv=None) -> int:
           f"timers), least of 3 runs: {overhead[True]:.1f} us/step with the 13 columns logged, "
           f"{overhead[False]:.1f} us/step without")
     if not args.no_calls:
-        per_call_report(args.fmus.resolve())
+        per_call_report(args.fmus.resolve(), before=args.before, rounds=args.rounds)
     return 0
 
 

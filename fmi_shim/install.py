@@ -52,7 +52,9 @@ def compile_shim(out_path: PathLike, cc: Optional[str] = None) -> Path:
     compiler = cc or os.environ.get("CC") or "gcc"
     # -z nodelete: the shim's globals (inner handle, instance count) must survive a
     # host that dlcloses and reloads the binary between instantiations (ecos does;
-    # with the globals reset its second fmi2FreeInstance segfaulted, issue 10)
+    # with the globals reset its second fmi2FreeInstance segfaulted, issue 10);
+    # -ffp-contract=off: the fast stepper's time checks in C must compute the doubles
+    # the glue's Python computes (no fused multiply-add on a target that has one)
     cmd = [
         compiler, "-shared", "-fPIC", "-O2", "-ffp-contract=off", "-Wall", "-Wextra",
         "-fvisibility=hidden", "-Wl,-z,nodelete", "-o", str(out), str(SHIM_SOURCE),
