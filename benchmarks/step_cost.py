@@ -323,7 +323,29 @@ def per_step_ecos(fmus: Path, fast: bool, n: int, repeats: int, fmu: Path | None
     return {"ecos step (1 FMU)": best * 1e9}
 
 
-HOSTS = (("fmpy (ctypes)", per_call_fmpy), ("C host", per_call_chost), ("ecos (ecospy)", per_step_ecos))
+MEASURES = {"fmpy": per_call_fmpy, "chost": per_call_chost, "ecos": per_step_ecos}
+
+
+def _in_process(key: str):
+    """The measurement ``key`` in a fresh interpreter: two builds of one FMU cannot share
+    one (pythonfmu caches the slave script's module by its file name, fmi-pitfalls item 1:
+    the second build's FMU would run the first one's glue)."""
+    import json
+    import subprocess
+
+    def measure(fmus: Path, fast: bool, n: int, repeats: int) -> dict:
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--measure", key, "--fmus", str(fmus),
+               "--n", str(n), "--repeats", str(repeats)] + ([] if fast else ["--slow"])
+        if "--tree" in sys.argv[:-1]:
+            cmd += ["--tree", str(ROOT)]
+        run = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+        if run.returncode != 0:
+            raise RuntimeError(f"{key} measurement failed ({run.returncode}): {run.stderr}")
+        return json.loads(run.stdout.splitlines()[-1])
+    return measure
+
+
+HOSTS = (("fmpy (ctypes)", _in_process("fmpy")), ("C host", per_call_chost), ("ecos (ecospy)", _in_process("ecos")))
 TARGET_US = 1.5  # issue 13: each FMI call <= 1.5 us in fmpy, ecos and a C host
 
 
@@ -350,7 +372,7 @@ def per_call_report(fmus: Path, n: int = 2000, repeats: int = 15, before: Path |
             text = f"{call} {_spread(after)} | {slow[call] / 1e3:.2f} us"
             if before is not None:
                 was = figures["before", host, call]
-                text += f" (before {_spread(was)}: x{sum(was) / sum(after):.2f} faster)"
+                text += f" (before {_spread(was)}; before/after {sum(was) / sum(after):.2f})"
             parts.append(text)
         print(f"    {host}: " + "; ".join(parts))
     reference = per_call_c_fmu(fmus, n, repeats)
@@ -392,6 +414,10 @@ def main(argv=None) -> int:
     parser.add_argument("--before", type=Path, default=None,
                         help="the FMUs of another build (e.g. main's): per-call costs of both, interleaved")
     parser.add_argument("--rounds", type=int, default=5, help="with --before: rounds of both builds")
+    parser.add_argument("--measure", choices=sorted(MEASURES), help=argparse.SUPPRESS)  # one host, JSON
+    parser.add_argument("--n", type=int, default=2000, help=argparse.SUPPRESS)
+    parser.add_argument("--repeats", type=int, default=15, help=argparse.SUPPRESS)
+    parser.add_argument("--slow", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--overhead-only", action="store_true",
                         help="only the master and the FMI path with the models made no-ops")
     parser.add_argument("--tree", type=Path, default=None,
@@ -399,6 +425,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     from cosim.core import instance, scenario, simulation
 
+    if args.measure:
+        import json
+        print(json.dumps(MEASURES[args.measure](args.fmus.resolve(), not args.slow, args.n, args.repeats)))
+        return 0
     if args.calls_only:
         per_call_report(args.fmus.resolve(), before=args.before, rounds=args.rounds)
         return 0
