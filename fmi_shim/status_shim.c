@@ -304,8 +304,9 @@ typedef struct {
     fmi2ValueReference *vr; /* the references this callable was prepared for */
     size_t nvr;
     PyObj *fn; /* a callable, or Py_None: "take pythonfmu's path" */
-    /* a set of inputs checked and set in C (Port.inputs): the attribute names
-     * (new references) and declared ranges; NULL: call fn */
+    /* values read in C (Port.outputs: the attribute names, new references) or
+     * inputs checked and set in C (Port.inputs: the names and declared ranges
+     * lo, hi); names NULL: call fn */
     PyObj **names;
     double *lo, *hi;
 } FastSlot;
@@ -1436,7 +1437,7 @@ typedef struct {
 /* attribute and method names, interned once (GIL held) */
 typedef struct {
     PyObj *phase, *checked_step, *time, *stop_limit, *fault_time, *advance, *refresh_outputs,
-        *inputs_changed, *after_put, *refresh_failed, *step_failed, *inputs;
+        *inputs_changed, *after_put, *refresh_failed, *step_failed, *outputs, *inputs;
 } PyNames;
 static PyNames N;
 
@@ -1595,6 +1596,7 @@ static int fast_names(void)
     NAME(after_put, "_after_put");
     NAME(refresh_failed, "refresh_failed");
     NAME(step_failed, "step_failed");
+    NAME(outputs, "outputs");
     NAME(inputs, "inputs"); /* last: set means all are */
 #undef NAME
     return 1;
@@ -1765,29 +1767,34 @@ static int fast_float(PyObj *obj, PyObj *name, double *x)
     return 1;
 }
 
-/* Port.inputs' plan (fallback, names, lows, highs) into an empty slot: 1, or 0
- * and the slot left empty (then the slot gets Port.writer's callable) */
-static int fast_plan(FastSlot *slot, PyObj *plan, size_t nvr)
+/* Port.outputs' plan (fallback, names) or Port.inputs' (fallback, names, lows,
+ * highs) into an empty slot: 1, or 0 and the slot left empty (then the slot gets
+ * Port.reader's or Port.writer's callable) */
+static int fast_plan(FastSlot *slot, PyObj *plan, size_t nvr, int ranged)
 {
-    PyObj *fn, *names, *lows, *highs;
+    PyObj *fn, *names, *lows = NULL, *highs = NULL;
     shim_ssize_t n = (shim_ssize_t)nvr;
     size_t i;
-    if (plan == P.None || P.Tuple_Size(plan) != 4) {
+    if (plan == P.None || P.Tuple_Size(plan) != (ranged ? 4 : 2)) {
         P.Err_Clear();
         return 0;
     }
-    fn = P.Tuple_GetItem(plan, 0); /* borrowed, all four */
+    fn = P.Tuple_GetItem(plan, 0); /* borrowed, all of them */
     names = P.Tuple_GetItem(plan, 1);
-    lows = P.Tuple_GetItem(plan, 2);
-    highs = P.Tuple_GetItem(plan, 3);
-    if (P.Tuple_Size(names) != n || P.Tuple_Size(lows) != n || P.Tuple_Size(highs) != n) {
+    if (ranged) {
+        lows = P.Tuple_GetItem(plan, 2);
+        highs = P.Tuple_GetItem(plan, 3);
+    }
+    if (P.Tuple_Size(names) != n ||
+        (ranged && (P.Tuple_Size(lows) != n || P.Tuple_Size(highs) != n))) {
         P.Err_Clear();
         return 0;
     }
     slot->names = (PyObj **)calloc(nvr, sizeof *slot->names);
-    slot->lo = (double *)malloc(nvr * sizeof *slot->lo);
-    slot->hi = (double *)malloc(nvr * sizeof *slot->hi);
-    for (i = 0; slot->names != NULL && slot->lo != NULL && slot->hi != NULL && i <= nvr; i++) {
+    slot->lo = ranged ? (double *)malloc(nvr * sizeof *slot->lo) : NULL;
+    slot->hi = ranged ? (double *)malloc(nvr * sizeof *slot->hi) : NULL;
+    for (i = 0; slot->names != NULL && (!ranged || (slot->lo != NULL && slot->hi != NULL)) && i <= nvr;
+         i++) {
         if (i == nvr) { /* every bound read: take the references */
             for (i = 0; i < nvr; i++) {
                 slot->names[i] = P.Tuple_GetItem(names, (shim_ssize_t)i);
@@ -1798,6 +1805,8 @@ static int fast_plan(FastSlot *slot, PyObj *plan, size_t nvr)
             slot->nvr = nvr;
             return 1;
         }
+        if (!ranged)
+            continue;
         slot->lo[i] = P.Float_AsDouble(P.Tuple_GetItem(lows, (shim_ssize_t)i));
         slot->hi[i] = P.Float_AsDouble(P.Tuple_GetItem(highs, (shim_ssize_t)i));
         if (P.Err_Occurred() != NULL)
@@ -1837,10 +1846,11 @@ static FastSlot *fast_lookup(ShimInstance *s, int kind, const fmi2ValueReference
         P.Tuple_SetItem(args, 0, P.Unicode_FromString(FAST_KIND_NAME[kind]));
         P.Tuple_SetItem(args, 1, refs); /* steals */
         refs = NULL;
-        if (kind >= FAST_SET_REAL) { /* inputs checked and set in C where they can be */
-            method = P.Object_GetAttr(s->fast.port, N.inputs);
+        { /* values read, or inputs checked and set, in C where they can be */
+            int ranged = kind >= FAST_SET_REAL;
+            method = P.Object_GetAttr(s->fast.port, ranged ? N.inputs : N.outputs);
             plan = method != NULL ? P.Object_CallObject(method, args) : NULL;
-            if (plan == NULL || !fast_plan(chosen, plan, nvr))
+            if (plan == NULL || !fast_plan(chosen, plan, nvr, ranged))
                 P.Err_Clear();
             fast_decref(plan);
             fast_decref(method);
@@ -1871,6 +1881,43 @@ static FastSlot *fast_lookup(ShimInstance *s, int kind, const fmi2ValueReference
     return chosen;
 }
 
+/* Values read in C (Port.outputs) while the slave's phase is the stepComplete
+ * constant, where the glue's reader (fast.py, Port.reader) reads them as they are:
+ * 1, or 0 (the host's array maybe partly written, which the next answer overwrites) for the slot's
+ * reader, which decides in any other phase; also when an attribute cannot be read
+ * or is not a number (then the reader's value fails too and pythonfmu's path answers). */
+static int fast_get_values(ShimInstance *s, int kind, const FastSlot *slot, void *value)
+{
+    PyObj *phase, *item;
+    size_t i;
+    int ok;
+    phase = P.Object_GetAttr(s->fast.slave, N.phase);
+    ok = phase != NULL && phase == s->fast.step_complete;
+    fast_decref(phase);
+    for (i = 0; ok && i < slot->nvr; i++) {
+        item = P.Object_GetAttr(s->fast.model, slot->names[i]);
+        if (item == NULL) {
+            ok = 0;
+        } else if (kind == FAST_GET_REAL) {
+            double x = P.Float_AsDouble(item);
+            if (x == -1.0 && P.Err_Occurred() != NULL)
+                ok = 0;
+            else
+                ((fmi2Real *)value)[i] = x;
+        } else {
+            long x = P.Long_AsLong(item);
+            if ((x == -1 && P.Err_Occurred() != NULL) || x < INT32_MIN || x > INT32_MAX)
+                ok = 0;
+            else
+                ((fmi2Integer *)value)[i] = (fmi2Integer)x;
+        }
+        fast_decref(item);
+    }
+    if (!ok)
+        P.Err_Clear();
+    return ok;
+}
+
 /* fmi2GetReal / fmi2GetInteger: 1 if answered (*status set), 0 for pythonfmu's path */
 static int fast_get(ShimInstance *s, int kind, const fmi2ValueReference vr[], size_t nvr,
                     void *value, fmi2Status *status)
@@ -1883,6 +1930,12 @@ static int fast_get(ShimInstance *s, int kind, const fmi2ValueReference vr[], si
         return 0;
     g = P.GILState_Ensure();
     slot = fast_lookup(s, kind, vr, nvr);
+    if (slot != NULL && slot->names != NULL && fast_get_values(s, kind, slot, value)) {
+        fast_drain(s);
+        P.GILState_Release(g);
+        *status = fmi2OK;
+        return 1;
+    }
     r = slot != NULL && slot->fn != P.None ? P.Object_CallObject(slot->fn, NULL) : NULL;
     if (r == NULL || r == P.None) {
         ok = 0;

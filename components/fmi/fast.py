@@ -137,6 +137,17 @@ class Port:
             return None
         return read
 
+    def outputs(self, kind: str, vrs: tuple):
+        """For ``vrs`` all ``kind`` variables, what the shim needs to read them in C while
+        the slave is in stepComplete (the common case): ``(reader, names)``, the attribute
+        names and ``reader(kind, vrs)``, which the shim calls in any other phase (and
+        whenever an attribute cannot be read as a number). None where ``reader`` is."""
+        fallback = self.reader(kind, vrs)
+        if fallback is None or kind not in ("real", "integer"):
+            return None
+        specs = self.slave._by_vr[kind]
+        return fallback, tuple(sys.intern(specs[vr].name) for vr in vrs)
+
     def writer(self, kind: str, vrs: tuple):
         """A callable applying values to ``vrs`` through the glue's ``_put_one``; it returns
         False, having changed nothing, outside stepComplete (the glue's ``_put`` then

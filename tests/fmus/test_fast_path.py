@@ -567,3 +567,50 @@ def test_a_model_advance_that_raises_in_a_step_done_in_C_is_the_glues_error_with
         assert "in advance" in text and "in do_step" not in text
         assert text.endswith("RuntimeError: the sea boiled over at 0.2 s (100%)\n")
     assert "fmi2DoStep is not allowed in state error" in fast_said[1][1]
+
+
+def test_values_read_in_C_are_the_glues_in_every_phase_a_host_may_read_them(built_fmus, logs, monkeypatch):
+    names = ["heading", "yaw_rate", "heading_measured", "rudder_angle"]
+
+    def run():
+        ship = host.Instance(built_fmus["ShipPlant"], "twin")
+        seen = [host.status_of(ship.get, "heading")]  # instantiated: refused
+        ship.slave.setupExperiment(startTime=0.0)
+        ship.slave.enterInitializationMode()
+        ship.set("initial_heading", 0.3)
+        seen += [ship.get_many(names)]  # initialization mode: the glue computes the outputs first
+        ship.slave.exitInitializationMode()
+        ship.set("rudder_order", 0.2)
+        for k in range(5):
+            ship.slave.doStep(0.1 * k, 0.1)
+            seen += [ship.slave.getReal([ship.vars[n].valueReference for n in names]),
+                     ship.get("rudder_hold_samples"), ship.get("heading")]
+        ship.slave.terminate()
+        seen += [ship.get_many(names), ship.get("rudder_hold_samples")]  # terminated: still readable
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said
+    assert fast[0] == 3 and fast[1][0] == pytest.approx(0.3)
+    assert [m.split(" (")[0] for _, m in fast_said] == ["twin: fmi2GetReal is not allowed in state instantiated",
+                                                       "twin: fmi2Terminate is not allowed in state terminated"]
+
+
+def test_a_value_that_is_not_a_number_is_left_to_the_glue_which_logs_the_error(built_fmus, logs, monkeypatch):
+    classes = _model_classes(built_fmus)
+
+    def run():
+        ship = _stepped(built_fmus)
+        with monkeypatch.context() as patch:
+            for cls in classes:
+                patch.setattr(cls, "heading_measured", property(lambda model: "north", lambda model, value: None),
+                              raising=False)
+            seen = [host.status_of(ship.slave.getReal, [ship.vars[n].valueReference
+                                                        for n in ("heading", "heading_measured")])]
+        seen += [ship.get("heading_measured") == ship.get("heading")]
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow == [3, True] and fast_said == slow_said
+    assert fast_said[0][1].startswith("twin: getReal failed:\nTraceback")
+    assert fast_said[0][1].endswith("ValueError: could not convert string to float: 'north'\n")
