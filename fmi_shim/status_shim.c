@@ -1437,14 +1437,14 @@ typedef struct {
 /* attribute and method names, interned once (GIL held) */
 typedef struct {
     PyObj *phase, *checked_step, *time, *stop_limit, *fault_time, *advance, *refresh_outputs,
-        *inputs_changed, *after_put, *refresh_failed, *step_failed, *outputs, *inputs;
+        *inputs_changed, *refresh_failed, *step_failed, *outputs, *inputs;
 } PyNames;
 static PyNames N;
 
 static PyApi P;
 static int g_py_api = 0; /* 0 not tried, 1 resolved, -1 unavailable */
 
-#define FAST_PROTOCOL 1
+#define FAST_PROTOCOL 2 /* 2: Port.slave, .model, .step_complete, .inputs, .outputs, .refresh_failed, .step_failed */
 #define FAST_REGISTRY "_nfad_fmi_fastpath"
 
 /* resolve the C API once (global lock held by the caller) */
@@ -1593,7 +1593,6 @@ static int fast_names(void)
     NAME(advance, "advance");
     NAME(refresh_outputs, "refresh_outputs");
     NAME(inputs_changed, "_inputs_changed");
-    NAME(after_put, "_after_put");
     NAME(refresh_failed, "refresh_failed");
     NAME(step_failed, "step_failed");
     NAME(outputs, "outputs");

@@ -20,6 +20,15 @@ Every rule of the glue holds on the fast path because the fast path goes through
 * log messages: the shim drains the slave's ``log_queue`` after each fast call exactly as
   pythonfmu does and passes them to its logger (status mapping included).
 
+For the commonest calls the shim does in C what these callables would do, and only when
+none of the glue's checks has anything to say (fmi_shim/README.md, "Fast path"): reads in
+stepComplete (``Port.outputs``: the names), inputs that are finite and within their
+declared range in stepComplete (``Port.inputs``: names and ranges, then the model's
+``refresh_outputs``), and the step of an already checked size from the FMU's time, below
+the stop limit, with no fault armed (the model's ``advance``). Anything else goes to the
+callables above; an exception from the model goes to ``refresh_failed`` / ``step_failed``,
+which log it as the glue does.
+
 How the shim finds a slave: ``announce`` (called by the glue's ``attach``, i.e. inside
 pythonfmu's fmi2Instantiate / fmi2Reset) leaves a weak reference to the slave's Port in a
 registry keyed by the thread; right after the inner fmi2Instantiate / fmi2Reset returns,
@@ -38,7 +47,7 @@ import weakref
 
 from . import states
 
-PROTOCOL = 1  # what the shim checks (port.protocol) before it uses a port
+PROTOCOL = 2  # what the shim checks (port.protocol) before it uses a port (2: inputs, outputs, step_failed)
 REGISTRY = "_nfad_fmi_fastpath"
 
 
