@@ -1,29 +1,45 @@
 #!/usr/bin/env python3
-"""Throughput of ``nfad sweep``: the same sweep (8 cases of course_change by default:
-2 steering steps x 4 Monte Carlo seeds, 300 s each) run
+"""Throughput of ``nfad sweep``, 2 workers against 1: the same sweep (8 cases of
+course_change by default: 2 steering steps x 4 Monte Carlo seeds, 300 s each) run as a
+user runs it, ``nfad sweep FILE --workers N -q`` in a fresh interpreter (``python -m
+cosim.cli``), 1 and 2 workers interleaved (1,2 then 2,1, ...) ``--repeat`` times.
 
-1. serially in this process (cosim.core.simulation, one case after the other: the floor);
-2. on a LocalCluster of 1 worker process, then of 2 (cases run in the worker process);
-3. optionally (``--subprocess``) on 2 workers with a fresh subprocess per case.
+What is timed, per run (wall clock, this process):
 
-For each: cluster start-up (LocalCluster + workers ready), the sweep's wall time from
-the first submission to the last row, cases/min without and with the start-up, the mean
-case wall time, and the first case of each worker process against the later ones (the
-worker's interpreter imports cosim and the FMUs' Python on its first case: the process
-start-up cost, paid once per worker in the worker mode and once per case in the
-subprocess mode). The speedup 2 workers / 1 worker is printed both ways. Every case's
-metrics must agree bit for bit across the runs (checked).
+- command -> table: from starting the command to its line "table: ..." (the table is
+  written: Python start-up, imports, the sweep file and the FMUs checked, the
+  LocalCluster started, the warm-ups, every case, the table);
+- command -> exit: to the end of the process (the plots drawn, the cluster closed);
+- from the sweep's summary JSON (``timings``): start-up (the LocalCluster and its
+  workers ready, the worker plugin's imports done), cases (first submission to the last
+  row, the warm-ups included), plots, close (the workers shut down; it overlaps the
+  table and the plots);
+- CPU: the whole command (its process and the worker processes it reaped), the
+  coordinator process alone (``timings.coordinator_cpu_s``: this is what is serial),
+  and each case's own CPU (``cpu_time_s`` of its row: the thread that runs it).
 
-A benchmark, not a test: figures depend on the machine and its load (printed).
-Usage:
-    python benchmarks/sweep_throughput.py [--cases 8] [--stop 300] [--fmus DIR] [--subprocess]
+First case against later ones: each worker's first case (by case index) against its
+others, wall and CPU; with the warm-up the first one should cost what the later ones
+cost (the warm-up's own time is printed). The speedup 2 workers / 1 worker is printed
+for command -> table, command -> exit and the cases alone, as the mean and spread of the
+per-repeat ratios. Every case's metrics must agree bit for bit across all runs, and with
+the cases run one after the other in this process (``--serial``, default on: the floor).
+
+A benchmark, not a test: wall figures depend on the machine and its load (printed;
+on a shared machine compare the CPU columns). Usage:
+    python benchmarks/sweep_throughput.py [--cases 8] [--stop 300] [--repeat 3] [--fmus DIR]
+                                          [--plots] [--no-serial] [--subprocess]
 """
 from __future__ import annotations
 
 import argparse
+import csv
+import json
 import os
 import platform
+import resource
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -31,6 +47,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+KEYS = ("J_deg2", "heading_rms_deg", "rudder_travel_rad", "autopilot.energy_J_final")
 
 
 def sweep_text(cases: int, stop: float) -> str:
@@ -52,8 +69,16 @@ def load_avg() -> str:
         return "?"
 
 
-def serial(s, fmus: Path, out: Path) -> tuple[float, list]:
+def children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def serial(path: Path, fmus: Path, out: Path) -> tuple[float, list]:
+    """The floor: every case with run_case, one after the other, in this process."""
+    from cosim import sweep
     from cosim.sweep import case as sweep_case
+    s = sweep.load(path)
     rows = []
     t0 = time.perf_counter()
     for case in s.cases():
@@ -64,35 +89,60 @@ def serial(s, fmus: Path, out: Path) -> tuple[float, list]:
     return time.perf_counter() - t0, rows
 
 
-def on_dask(s, fmus: Path, out: Path, workers: int, isolation: str) -> dict:
-    from cosim import sweep
+def command(path: Path, fmus: Path, out: Path, workers: int, isolation: str, plots: bool) -> dict:
+    """``nfad sweep`` in a fresh interpreter, timed from here."""
+    argv = [sys.executable, "-m", "cosim.cli", "sweep", str(path), "--workers", str(workers), "--out", str(out),
+            "--fmus", str(fmus), "--isolation", isolation, "-q"] + ([] if plots else ["--no-plots"])
+    cpu0 = children_cpu()
     t0 = time.perf_counter()
-    cluster = sweep.Cluster(workers=workers)
-    start = time.perf_counter() - t0
-    try:
-        t1 = time.perf_counter()
-        result = sweep.run(s, fmus=fmus, out=out, cluster=cluster, isolation=isolation, progress=False,
-                           plots=False)
-        run_s = time.perf_counter() - t1
-    finally:
-        cluster.close()
-    rows = result.rows
-    assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    to_table = None
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        if to_table is None and line.startswith("table: "):
+            to_table = time.perf_counter() - t0
+    stderr = proc.stderr.read()
+    code = proc.wait()
+    to_exit = time.perf_counter() - t0
+    if code != 0 or to_table is None:
+        raise SystemExit(f"nfad sweep --workers {workers} failed (exit {code}):\n{''.join(lines)}{stderr}")
+    summary = json.loads((out / "throughput.sweep.json").read_text())
+    with (out / "throughput.table.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
     firsts, later, seen = [], [], set()
-    for r in sorted(rows, key=lambda r: r["index"]):
-        (later if r["worker"] in seen else firsts).append(r["wall_time_s"])
+    for r in sorted(rows, key=lambda r: int(r["index"])):
+        (later if r["worker"] in seen else firsts).append((float(r["wall_time_s"]), float(r["cpu_time_s"])))
         seen.add(r["worker"])
-    return {"start_s": start, "run_s": run_s, "rows": rows, "firsts": firsts, "later": later}
+    t = summary["timings"]
+    warm = [w for w in t.get("warm_up") or [] if w.get("warmed")]
+    return {"workers": workers, "to_table": to_table, "to_exit": to_exit, "cpu": children_cpu() - cpu0,
+            "start": t["cluster_start_s"], "cases": t["cases_s"], "plots": t.get("plots_s", 0.0),
+            "close": t.get("close_s", 0.0), "coordinator_cpu": t.get("coordinator_cpu_s", float("nan")),
+            "case_cpu": sum(float(r["cpu_time_s"]) for r in rows), "firsts": firsts, "later": later,
+            "warm_wall": [w["wall_time_s"] for w in warm], "warm_cpu": [w["cpu_time_s"] for w in warm],
+            "metrics": {r["case"]: tuple(r.get(k) for k in KEYS) for r in rows}}
+
+
+def ms(values: list, scale: float = 1.0, digits: int = 2) -> str:
+    """mean +- sd [min] of ``values``."""
+    if not values:
+        return "-"
+    values = [v * scale for v in values]
+    sd = statistics.stdev(values) if len(values) > 1 else 0.0
+    return f"{statistics.mean(values):.{digits}f} +- {sd:.{digits}f} [{min(values):.{digits}f}]"
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cases", type=int, default=8, help="number of cases (even; default 8)")
     p.add_argument("--stop", type=float, default=300.0, help="stop time of each case, s (default 300)")
+    p.add_argument("--repeat", type=int, default=3, help="runs of each worker count, interleaved (default 3)")
     p.add_argument("--fmus", type=Path, default=None, help="FMU folder (default: build into a temp folder)")
+    p.add_argument("--plots", action="store_true", help="let the command draw its plots (default --no-plots)")
+    p.add_argument("--no-serial", action="store_true", help="skip the serial floor in this process")
     p.add_argument("--subprocess", action="store_true", help="also 2 workers with a subprocess per case")
     args = p.parse_args(argv)
-    from cosim import sweep
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         fmus = args.fmus
@@ -103,45 +153,72 @@ def main(argv=None) -> int:
         fmus = fmus.resolve()
         path = tmp / "throughput.toml"
         path.write_text(sweep_text(args.cases, args.stop))
-        s = sweep.load(path)
-        n = s.n_cases
+        n = 2 * max(1, args.cases // 2)
         print(f"{platform.node()}: {os.cpu_count()} CPUs, Python {platform.python_version()}; "
               f"load average before: {load_avg()}")
-        print(f"sweep: {n} cases of course_change over {args.stop:g} s (0.1 s step)\n")
-        ser_s, ser_rows = serial(s, fmus, tmp / "serial")
-        print(f"serial, this process      : {ser_s:6.1f} s  {60 * n / ser_s:6.1f} cases/min  "
-              f"(first case {ser_rows[0]['wall_time_s']:.2f} s, later mean "
-              f"{statistics.mean(r['wall_time_s'] for r in ser_rows[1:]):.2f} s)")
-        runs = {}
-        plans = [(1, "worker"), (2, "worker")] + ([(2, "subprocess")] if args.subprocess else [])
-        for workers, isolation in plans:
-            r = runs[workers, isolation] = on_dask(s, fmus, tmp / f"{isolation}{workers}", workers, isolation)
-            total = r["start_s"] + r["run_s"]
-            mean = statistics.mean(x["wall_time_s"] for x in r["rows"])
-            if isolation == "worker":
-                detail = (f"first case per worker {statistics.mean(r['firsts']):.2f} s vs later "
-                          f"{statistics.mean(r['later']) if r['later'] else float('nan'):.2f} s")
-            else:
-                detail = (f"case process incl. its start-up "
-                          f"{statistics.mean(x.get('case_process_s', x['wall_time_s']) for x in r['rows']):.2f} s")
-            print(f"{workers} worker{'s' if workers > 1 else ' '} ({isolation:10s}): cluster start-up "
-                  f"{r['start_s']:4.1f} s, sweep {r['run_s']:6.1f} s: {60 * n / r['run_s']:6.1f} cases/min "
-                  f"({60 * n / total:6.1f} with start-up); case wall mean {mean:.2f} s, {detail}")
-        one, two = runs[1, "worker"], runs[2, "worker"]
-        print(f"\nspeedup 2 workers / 1 worker: {one['run_s'] / two['run_s']:.2f}x (sweep only), "
-              f"{(one['start_s'] + one['run_s']) / (two['start_s'] + two['run_s']):.2f}x (with cluster "
-              f"start-up); 2 workers / serial: {ser_s / two['run_s']:.2f}x")
-        if (2, "subprocess") in runs:
-            sub = runs[2, "subprocess"]
-            print(f"worker vs subprocess per case (2 workers): {sub['run_s'] / two['run_s']:.2f}x slower "
-                  f"in subprocesses")
-        keys = ("J_deg2", "heading_rms_deg", "rudder_travel_rad", "autopilot.energy_J_final")
-        reference = {r["case"]: tuple(r.get(k) for k in keys) for r in ser_rows}
-        for label, r in runs.items():
-            for row in r["rows"]:
-                assert tuple(row.get(k) for k in keys) == reference[row["case"]], (label, row["case"])
-        print(f"metrics identical across all runs; load average after: {load_avg()}")
+        print(f"sweep: {n} cases of course_change over {args.stop:g} s (0.1 s step), `nfad sweep -q"
+              f"{'' if args.plots else ' --no-plots'}`, 1 and 2 workers interleaved, {args.repeat} repeats\n")
+        reference = None
+        if not args.no_serial:
+            ser_s, ser_rows = serial(path, fmus, tmp / "serial")
+            reference = {r["case"]: tuple(_text(r.get(k)) for k in KEYS) for r in ser_rows}
+            print(f"serial floor (run_case one after the other in this process): {ser_s:.2f} s "
+                  f"(first case {ser_rows[0]['wall_time_s']:.2f} s, later mean "
+                  f"{statistics.mean(r['wall_time_s'] for r in ser_rows[1:]):.2f} s)\n")
+        runs: dict = {1: [], 2: []}
+        print(" W  rep  cmd->table  cmd->exit  start-up  cases  plots  close | CPU: command  coordinator  "
+              "cases | first case wall/CPU  later wall/CPU  warm-up wall")
+        for rep in range(args.repeat):
+            for workers in ((1, 2) if rep % 2 == 0 else (2, 1)):
+                r = command(path, fmus, tmp / f"w{workers}_{rep}", workers, "worker", args.plots)
+                runs[workers].append(r)
+                first_wall = statistics.mean(w for w, _ in r["firsts"])
+                first_cpu = statistics.mean(c for _, c in r["firsts"])
+                later_wall = statistics.mean(w for w, _ in r["later"]) if r["later"] else float("nan")
+                later_cpu = statistics.mean(c for _, c in r["later"]) if r["later"] else float("nan")
+                warm = f"{statistics.mean(r['warm_wall']):.2f}" if r["warm_wall"] else "-"
+                print(f" {workers}  {rep:3d}  {r['to_table']:9.2f}  {r['to_exit']:9.2f}  {r['start']:8.2f}  "
+                      f"{r['cases']:5.2f}  {r['plots']:5.2f}  {r['close']:5.2f} | {r['cpu']:12.2f}  "
+                      f"{r['coordinator_cpu']:11.2f}  {r['case_cpu']:5.2f} | {first_wall:9.2f} / {first_cpu:.2f}"
+                      f"   {later_wall:8.2f} / {later_cpu:.2f}   {warm}", flush=True)
+        print(f"\nmean +- sd [min] over {args.repeat} repeats, s:")
+        for workers in (1, 2):
+            rs = runs[workers]
+            print(f"  {workers} worker{'s' if workers > 1 else ' '}: command->table {ms([r['to_table'] for r in rs])}, "
+                  f"->exit {ms([r['to_exit'] for r in rs])}, start-up {ms([r['start'] for r in rs])}, "
+                  f"cases {ms([r['cases'] for r in rs])}; CPU command {ms([r['cpu'] for r in rs])}, "
+                  f"coordinator {ms([r['coordinator_cpu'] for r in rs])}")
+            firsts = [x for r in rs for x in r["firsts"]]
+            later = [x for r in rs for x in r["later"]]
+            print(f"             first case per worker: wall {ms([w for w, _ in firsts])}, CPU "
+                  f"{ms([c for _, c in firsts])}; later cases: wall {ms([w for w, _ in later])}, CPU "
+                  f"{ms([c for _, c in later])}; warm-up per worker: wall "
+                  f"{ms([w for r in rs for w in r['warm_wall']])}, CPU {ms([c for r in rs for c in r['warm_cpu']])}")
+        print("\nspeedup 2 workers / 1 worker (per-repeat ratios, mean +- sd [min]):")
+        for key, what in (("to_table", "command -> table"), ("to_exit", "command -> exit"),
+                          ("cases", "cases alone (first submission to last row)")):
+            ratios = [a[key] / b[key] for a, b in zip(runs[1], runs[2])]
+            print(f"  {what:45s} {ms(ratios)}")
+        if not args.no_serial:
+            print(f"  {'2 workers cases / serial floor':45s} {ms([ser_s / r['cases'] for r in runs[2]])}")
+        if args.subprocess:
+            r = command(path, fmus, tmp / "sub2", 2, "subprocess", args.plots)
+            print(f"\n2 workers, a subprocess per case: command->table {r['to_table']:.2f} s, cases {r['cases']:.2f} s "
+                  f"(worker isolation: {statistics.mean(x['cases'] for x in runs[2]):.2f} s)")
+            runs[0] = [r]
+        for workers, rs in runs.items():
+            for r in rs:
+                if reference is None:
+                    reference = r["metrics"]
+                assert r["metrics"] == reference, f"metrics differ ({workers} workers)"
+        print(f"\nmetrics identical across all runs{' and the serial floor' if not args.no_serial else ''}; "
+              f"load average after: {load_avg()}")
     return 0
+
+
+def _text(value) -> str:
+    """A metric as the table CSV writes it (repr of a float)."""
+    return "" if value is None else repr(value) if isinstance(value, float) else str(value)
 
 
 if __name__ == "__main__":

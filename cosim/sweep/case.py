@@ -76,8 +76,11 @@ class _Watch:
 
 
 def run_case(spec: dict) -> dict:
-    """Run one case here; return its row (never raises for a failed case)."""
-    started = time.perf_counter()
+    """Run one case here; return its row (never raises for a failed case). The row's
+    ``wall_time_s`` and ``cpu_time_s`` (CPU time of this thread, which makes every FMU
+    call) cover the whole case: the scenario, the FMUs' extraction and instantiation,
+    the run, the metrics and the files."""
+    started, cpu_started = time.perf_counter(), time.thread_time()
     row = base_row(spec)
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     sim = None
@@ -107,8 +110,55 @@ def run_case(spec: dict) -> dict:
     if sim is not None:
         row["time_reached_s"] = _clean(sim.time)
     row["wall_time_s"] = time.perf_counter() - started
+    row["cpu_time_s"] = time.thread_time() - cpu_started
     _write_row(spec, row)
     return row
+
+
+# what warm_up loaded in this process: the FMU files (path, size, mtime) of a scenario
+_WARM: set = set()
+
+
+def warm_up(spec: dict) -> dict:
+    """Load each FMU of the case's scenario once in this process, without running it:
+    the scenario and its system are built, every FMU is extracted, instantiated and
+    initialized with the case's values, then freed, all in a temporary folder (nothing
+    is written where the case's results go). What a process pays at its first
+    instantiation of an FMU (the FMU's Python importing its modules, the scenario
+    machinery's first use; measured 0.2-0.3 s for course_change's three FMUs) is then
+    paid here, once per worker process and set of FMU files, not by the first case it
+    runs. Never raises (a case that fails reports why); returns what it did."""
+    import tempfile
+    started, cpu_started = time.perf_counter(), time.thread_time()
+    done = {"worker": f"{socket.gethostname()}:{os.getpid()}", "warmed": False, "error": None}
+    folder = None
+    try:
+        from ..core.scenario import from_dict
+        from ..core.simulation import Simulation
+        source = Path(spec["source"]) if spec.get("source") else None
+        scenario = from_dict(spec["scenario"], f"{spec['source']} (sweep case {spec['label']})", source)
+        folder = Path(tempfile.mkdtemp(prefix="nfad_sweep_warm_"))
+        sim = Simulation(scenario, fmus=spec["fmus"], out=folder, work_dir=folder / WORK)
+        key = frozenset(_file_key(i.path) for i in sim.system.interfaces.values())
+        if key not in _WARM:
+            try:
+                sim.initialize()
+            finally:
+                sim.close("stopped")
+            _WARM.add(key)
+            done["warmed"] = True
+    except Exception as error:  # noqa: BLE001 - the cases report their own errors
+        done["error"] = f"{type(error).__name__}: {error}"
+    finally:
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
+    done.update(wall_time_s=time.perf_counter() - started, cpu_time_s=time.thread_time() - cpu_started)
+    return done
+
+
+def _file_key(path) -> tuple:
+    stat = Path(path).stat()
+    return str(path), stat.st_size, stat.st_mtime_ns
 
 
 def _write_row(spec: dict, row: dict) -> None:

@@ -241,7 +241,7 @@ def from_dict(data: dict, source: str = "<sweep>", path: Optional[Path] = None,
                 raise bad_key(source, f"plots[{i}].{what}", f"{value!r} is not an axis (axes: {names})")
     from ..core.metric_kinds import HEADLINE
     known = ({k for kind in base.metrics for k in HEADLINE.get(kind, [])}
-             | {f"{c}_final" for c in spec.final_values or []} | {"wall_time_s", "time_reached_s"})
+             | {f"{c}_final" for c in spec.final_values or []} | {"wall_time_s", "cpu_time_s", "time_reached_s"})
     for i, plot in enumerate(spec.plots or []):
         if plot.metric not in known:
             raise bad_key(source, f"plots[{i}].metric", f"{plot.metric!r} is not a column of the table "

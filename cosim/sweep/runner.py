@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import threading
 import time
 import uuid
 from dataclasses import dataclass
@@ -192,11 +193,13 @@ def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, sch
         (folder / f"{spec['label']}{sweep_case.ROW_SUFFIX}").unlink(missing_ok=True)
     rows: list = [None] * len(specs)
     timings = {"started": time.time()}
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     interrupted = False
     own = cluster is None
     info: dict = {}
     bar = None
+    closer = None  # the thread closing our cluster while the table and plots are written
+    failing = False
     try:
         if own:
             cluster = Cluster(workers=workers, scheduler=scheduler, verbose=verbose)
@@ -208,11 +211,12 @@ def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, sch
                   f"failed (start the scheduler with DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=0)",
                   file=sys.stderr)
         bar = _bar(len(specs), sweep.name, progress)
-        t1 = time.perf_counter()
+        t1, cpu1 = time.perf_counter(), time.process_time()
         try:
-            _execute(cluster, specs, rows, isolation, bar, timings["started"])
+            timings["warm_up"] = _execute(cluster, specs, rows, isolation, bar, timings["started"])
         finally:
             timings["cases_s"] = time.perf_counter() - t1  # first submission to last row
+            timings["cases_coordinator_cpu_s"] = time.process_time() - cpu1
     except KeyboardInterrupt:
         interrupted = True
         if bar is not None:
@@ -221,24 +225,42 @@ def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, sch
         stop_file.touch()
         if cluster is not None:
             _drain(cluster, rows, grace)
+    except BaseException:
+        failing = True
+        raise
     finally:
         if bar is not None:
             bar.close()
         if own and cluster is not None:
-            cluster.close()
+            if failing:
+                cluster.close()
+            else:
+                # closing the workers (about 0.2-1 s: each process exits) needs no CPU of
+                # this process: it goes on while the table and the plots are written
+                closer = threading.Thread(target=_timed, args=(cluster.close, timings, "close_s"),
+                                          name="nfad-sweep-close")
+                closer.start()
         stop_file.unlink(missing_ok=True)
-    timings["run_s"] = time.perf_counter() - t0
-    for spec in specs:
-        i = spec["index"]
-        if rows[i] is None:
-            rows[i] = sweep_case.base_row(spec)
-            rows[i]["status"] = "not_run"
-            rows[i]["error"] = "the sweep was interrupted before this case ran" if interrupted else None
-    table = write_table(rows, sweep, out, table_format)
-    written = []
-    if plots:
-        from . import plots as sweep_plots
-        written = sweep_plots.plot_all(sweep, rows, out)
+    try:
+        timings["run_s"] = time.perf_counter() - t0
+        for spec in specs:
+            i = spec["index"]
+            if rows[i] is None:
+                rows[i] = sweep_case.base_row(spec)
+                rows[i]["status"] = "not_run"
+                rows[i]["error"] = "the sweep was interrupted before this case ran" if interrupted else None
+        t2 = time.perf_counter()
+        table = write_table(rows, sweep, out, table_format)
+        timings["table_s"] = time.perf_counter() - t2
+        written = []
+        if plots:
+            from . import plots as sweep_plots
+            written = _timed(sweep_plots.plot_all, timings, "plots_s", sweep, rows, out)
+    finally:
+        if closer is not None:
+            closer.join()
+    timings["total_s"] = time.perf_counter() - t0
+    timings["coordinator_cpu_s"] = time.process_time() - cpu0
     summary = out / f"{sweep.name}.sweep.json"
     result = SweepResult(rows=rows, table=table, plots=written, summary=summary, interrupted=interrupted,
                          timings=timings)
@@ -253,19 +275,33 @@ def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, sch
     return result
 
 
+def _timed(function, timings: dict, key: str, *args):
+    started = time.perf_counter()
+    try:
+        return function(*args)
+    finally:
+        timings[key] = time.perf_counter() - started
+
+
 def _bar(total: int, name: str, progress: bool):
     from tqdm import tqdm
     return tqdm(total=total, unit="case", desc=name, disable=None if progress else True, mininterval=0.5,
                 file=sys.stderr)
 
 
-def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, since: float) -> None:
+def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, since: float) -> list:
     """Submit the cases one per worker (a new one whenever one completes) and gather
-    the rows as they complete.
+    the rows as they complete; return what the warm-ups did.
 
     One case in flight per worker process: a worker that dies (an FMU crash) takes only
     the case it was running with it. A case whose worker died before the case had
-    started (no metadata written since the sweep began) is submitted once more."""
+    started (no metadata written since the sweep began) is submitted once more.
+
+    In worker isolation, with more cases than workers, each worker first loads the
+    sweep's FMUs once (:func:`cosim.sweep.case.warm_up`, once per worker process and set
+    of FMU files): so the first case of a worker costs what the later ones cost, and the
+    table's case times compare. A warm-up that fails or kills its worker is ignored (the cases
+    report their own errors)."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
@@ -281,9 +317,12 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
     token = uuid.uuid4().hex[:8]
     queue = list(reversed(specs))
     live: dict = {}
+    warming: dict = {}
+    warmed: list = []
     attempts: dict = {}
     completed = as_completed()
-    cluster.live = live
+    cluster.live, cluster.warming = live, warming
+    resources = {RESOURCE: 1} if restricted else None
 
     def submit() -> None:
         if not queue:
@@ -291,14 +330,32 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
         spec = queue.pop()
         attempt = attempts[spec["index"]] = attempts.get(spec["index"], 0) + 1
         future = cluster.client.submit(function, spec, key=f"nfad-case-{token}-{spec['index']}-{attempt}",
-                                       pure=False, retries=0, resources={RESOURCE: 1} if restricted else None)
+                                       pure=False, retries=0, resources=resources)
         live[future.key] = (future, spec)
         completed.add(future)
 
-    for _ in range(slots):
+    if isolation == "worker" and len(specs) > slots:
+        # one warm-up per worker, on that worker if it is still there (with no more cases
+        # than workers, no worker runs a later case: nothing to even out)
+        for address in workers:
+            future = cluster.client.submit(sweep_case.warm_up, specs[0], key=f"nfad-warm-{token}-{address}",
+                                           pure=False, retries=0, resources=resources, workers=[address],
+                                           allow_other_workers=True)
+            warming[future.key] = future
+            completed.add(future)
+    for _ in range(slots - len(warming)):
         submit()
     failed = 0
     for future in completed:
+        if future.key in warming:
+            del warming[future.key]
+            try:
+                warmed.append(future.result())
+            except Exception as error:  # noqa: BLE001 - KilledWorker too: the cases will tell
+                warmed.append({"warmed": False, "error": f"{type(error).__name__}: {error}"})
+            future.release()
+            submit()
+            continue
         _, spec = live.pop(future.key)
         try:
             row = future.result()
@@ -319,6 +376,7 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
         if failed:
             bar.set_postfix(failed=failed, refresh=False)
         submit()
+    return warmed
 
 
 def _started(spec: dict, since: float) -> bool:
@@ -335,6 +393,11 @@ def _drain(cluster: Cluster, rows: list, grace: float) -> None:
     """After Ctrl-C: the running cases see the stop file and end 'interrupted' within
     about a second; wait for them (``grace`` s at most; a second Ctrl-C stops waiting)."""
     from distributed import wait
+    for future in list(getattr(cluster, "warming", {}).values()):
+        try:
+            future.cancel()
+        except Exception:  # noqa: BLE001
+            pass
     live = getattr(cluster, "live", {})
     futures = [f for f, _ in live.values()]
     try:

@@ -8,7 +8,7 @@ from .plan import Sweep
 
 def table_columns(rows: list, sweep: Sweep) -> list:
     head = ["case", "index", *[a.name for a in sweep.axes], "status", "error"]
-    tail = ["time_reached_s", "wall_time_s", "case_process_s", "worker", "csv", "metadata"]
+    tail = ["time_reached_s", "wall_time_s", "cpu_time_s", "case_process_s", "worker", "csv", "metadata"]
     middle = [k for k in dict.fromkeys(k for r in rows for k in r) if k not in head and k not in tail]
     present = {k for r in rows for k in r}
     return head + middle + [k for k in tail if k in present]
