@@ -78,13 +78,12 @@ def serial(path: Path, fmus: Path, out: Path) -> tuple[float, list]:
     """The floor: every case with run_case, one after the other, in this process."""
     from cosim import sweep
     from cosim.sweep import case as sweep_case
+    from cosim.sweep.runner import case_specs
     s = sweep.load(path)
+    s.check(fmus)
     rows = []
     t0 = time.perf_counter()
-    for case in s.cases():
-        spec = {"index": case.index, "label": case.label, "values": case.values, "scenario": case.data,
-                "source": str(s.base.source), "fmus": str(fmus), "out": str(out / case.label),
-                "final_values": ["autopilot.energy_J"], "timeout": None, "stop_file": None}
+    for spec in case_specs(s, fmus, out):
         rows.append(sweep_case.run_case(spec))
     return time.perf_counter() - t0, rows
 

@@ -178,14 +178,7 @@ def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, sch
     out.mkdir(parents=True, exist_ok=True)
     stop_file = out / STOP_FILE
     stop_file.unlink(missing_ok=True)
-    finals = sweep.spec.final_values
-    if finals is None:
-        logged = {c for c, _, _ in sweep.base.logging.columns()}
-        finals = [c for c in DEFAULT_FINALS if c in logged]
-    specs = [{"index": c.index, "label": c.label, "values": c.values, "scenario": c.data,
-              "source": str(sweep.base.source) if sweep.base.source else None, "fmus": str(fmus),
-              "out": str(out / c.label), "final_values": finals, "timeout": sweep.spec.case_timeout,
-              "stop_file": str(stop_file), "runner": runner} for c in cases]
+    specs = case_specs(sweep, fmus, out, cases, stop_file=stop_file, runner=runner)
     for spec in specs:  # results of an earlier sweep into the same folder would mislead
         folder, name = Path(spec["out"]), spec["scenario"]["name"]
         for suffix in (".csv", ".metadata.json", ".metrics.json"):
@@ -273,6 +266,20 @@ def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, sch
         "sweep_definition": sweep.spec.model_dump(mode="json"),
     }, indent=2, default=str) + "\n")
     return result
+
+
+def case_specs(sweep: Sweep, fmus: Path, out: Path, cases=None, stop_file=None, runner=None) -> list:
+    """What a worker gets for each case (see :mod:`cosim.sweep.case`): ``cases``
+    (default all of the sweep's) with the FMU folder, their folders under ``out``."""
+    finals = sweep.spec.final_values
+    if finals is None:
+        logged = {c for c, _, _ in sweep.base.logging.columns()}
+        finals = [c for c in DEFAULT_FINALS if c in logged]
+    return [{"index": c.index, "label": c.label, "values": c.values, "scenario": c.data,
+             "source": str(sweep.base.source) if sweep.base.source else None, "fmus": str(fmus),
+             "out": str(Path(out) / c.label), "final_values": finals, "timeout": sweep.spec.case_timeout,
+             "stop_file": None if stop_file is None else str(stop_file), "runner": runner}
+            for c in (sweep.cases() if cases is None else cases)]
 
 
 def _timed(function, timings: dict, key: str, *args):

@@ -69,6 +69,10 @@ def test_a_small_sweep_gives_one_row_per_case_equal_to_the_case_run_alone(tmp_pa
     assert result.plots and all(p.is_file() for p in result.plots)
     summary = json.loads(result.summary.read_text())
     assert summary["counts"] == {"ok": 4} and summary["cluster"]["workers"] == 2
+    # 4 cases on 2 workers: each worker loaded the FMUs before its cases (or had them already)
+    warm = summary["timings"]["warm_up"]
+    assert len(warm) == 2 and all(w["error"] is None for w in warm), warm
+    assert all(0.0 < r["cpu_time_s"] <= r["wall_time_s"] + 0.01 for r in rows)
 
 
 def test_a_case_the_fmu_refuses_fails_with_its_message_and_the_others_complete(tmp_path, fmus, cluster):
@@ -97,6 +101,7 @@ def test_a_crashing_case_is_reported_failed_and_the_others_complete(tmp_path, fm
     result = sweep.run(s, fmus=fmus, out=tmp_path / "out", cluster=cluster, isolation=isolation,
                        runner="tests.support.crashy:run", progress=False, plots=False)
     crashed, fine = result.rows
+    assert result.timings["warm_up"] == []  # as many workers as cases: no warm-up
     assert crashed["status"] == "failed" and words in crashed["error"], crashed
     assert 0.0 < crashed.get("time_reached_s", 0.0) < 60.0  # from its partial CSV
     assert fine["status"] == "ok" and fine["J_deg2"] > 0
@@ -114,6 +119,10 @@ def test_cli_exit_code_3_when_a_case_failed_and_the_table_has_every_row(tmp_path
     assert "1 failed" in captured.out and "refused T = -5.0" in captured.err
     rows = sweep.read_table(tmp_path / "out" / "small.table.csv")
     assert len(rows) == 1 and rows[0]["status"] == "failed"
+    # its own cluster was closed (while the table was written) before the command returned
+    assert not any(t.name == "nfad-sweep-close" for t in threading.enumerate())
+    timings = json.loads((tmp_path / "out" / "small.sweep.json").read_text())["timings"]
+    assert timings["close_s"] > 0.0 and timings["total_s"] >= timings["run_s"]
 
 
 def test_ctrl_c_keeps_the_finished_rows_and_stops_the_running_cases(tmp_path, fmus, cluster):
