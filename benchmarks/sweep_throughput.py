@@ -115,11 +115,15 @@ def command(path: Path, fmus: Path, out: Path, workers: int, isolation: str, plo
         seen.add(r["worker"])
     t = summary["timings"]
     warm = [w for w in t.get("warm_up") or [] if w.get("warmed")]
+    # what the workers spent on no case nor warm-up while the cases ran (submission and
+    # result round trips, the scheduler), per case
+    busy = sum(float(r["wall_time_s"]) for r in rows) + sum(w["wall_time_s"] for w in t.get("warm_up") or [])
+    idle = (workers * t["cases_s"] - busy) / len(rows)
     return {"workers": workers, "to_table": to_table, "to_exit": to_exit, "cpu": children_cpu() - cpu0,
             "start": t["cluster_start_s"], "cases": t["cases_s"], "plots": t.get("plots_s", 0.0),
             "close": t.get("close_s", 0.0), "coordinator_cpu": t.get("coordinator_cpu_s", float("nan")),
             "case_cpu": sum(float(r["cpu_time_s"]) for r in rows), "firsts": firsts, "later": later,
-            "warm_wall": [w["wall_time_s"] for w in warm], "warm_cpu": [w["cpu_time_s"] for w in warm],
+            "warm_wall": [w["wall_time_s"] for w in warm], "idle": idle, "warm_cpu": [w["cpu_time_s"] for w in warm],
             "metrics": {r["case"]: tuple(r.get(k) for k in KEYS) for r in rows}}
 
 
@@ -166,7 +170,7 @@ def main(argv=None) -> int:
                   f"{statistics.mean(r['wall_time_s'] for r in ser_rows[1:]):.2f} s)\n")
         runs: dict = {1: [], 2: []}
         print(" W  rep  cmd->table  cmd->exit  start-up  cases  plots  close | CPU: command  coordinator  "
-              "cases | first case wall/CPU  later wall/CPU  warm-up wall")
+              "cases | first case wall/CPU  later wall/CPU  warm-up wall  idle/case")
         for rep in range(args.repeat):
             for workers in ((1, 2) if rep % 2 == 0 else (2, 1)):
                 r = command(path, fmus, tmp / f"w{workers}_{rep}", workers, "worker", args.plots)
@@ -179,14 +183,15 @@ def main(argv=None) -> int:
                 print(f" {workers}  {rep:3d}  {r['to_table']:9.2f}  {r['to_exit']:9.2f}  {r['start']:8.2f}  "
                       f"{r['cases']:5.2f}  {r['plots']:5.2f}  {r['close']:5.2f} | {r['cpu']:12.2f}  "
                       f"{r['coordinator_cpu']:11.2f}  {r['case_cpu']:5.2f} | {first_wall:9.2f} / {first_cpu:.2f}"
-                      f"   {later_wall:8.2f} / {later_cpu:.2f}   {warm}", flush=True)
+                      f"   {later_wall:8.2f} / {later_cpu:.2f}   {warm:>12s}  {r['idle']:9.3f}", flush=True)
         print(f"\nmean +- sd [min] over {args.repeat} repeats, s:")
         for workers in (1, 2):
             rs = runs[workers]
             print(f"  {workers} worker{'s' if workers > 1 else ' '}: command->table {ms([r['to_table'] for r in rs])}, "
                   f"->exit {ms([r['to_exit'] for r in rs])}, start-up {ms([r['start'] for r in rs])}, "
                   f"cases {ms([r['cases'] for r in rs])}; CPU command {ms([r['cpu'] for r in rs])}, "
-                  f"coordinator {ms([r['coordinator_cpu'] for r in rs])}")
+                  f"coordinator {ms([r['coordinator_cpu'] for r in rs])}; workers idle per case "
+                  f"{ms([r['idle'] for r in rs], digits=3)}")
             firsts = [x for r in rs for x in r["firsts"]]
             later = [x for r in rs for x in r["later"]]
             print(f"             first case per worker: wall {ms([w for w, _ in firsts])}, CPU "

@@ -356,14 +356,17 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
     for future in completed:
         if future.key in warming:
             del warming[future.key]
+            submit()
             try:
                 warmed.append(future.result())
             except Exception as error:  # noqa: BLE001 - KilledWorker too: the cases will tell
                 warmed.append({"warmed": False, "error": f"{type(error).__name__}: {error}"})
             future.release()
-            submit()
             continue
         _, spec = live.pop(future.key)
+        ahead = future.status == "finished"
+        if ahead:
+            submit()  # its worker is free: the next case starts while this row is fetched
         try:
             row = future.result()
         except KilledWorker as error:
@@ -382,7 +385,8 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
         bar.update(1)
         if failed:
             bar.set_postfix(failed=failed, refresh=False)
-        submit()
+        if not ahead:
+            submit()
     return warmed
 
 
