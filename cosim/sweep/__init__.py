@@ -34,8 +34,10 @@ every axis value against the variable it sets (unknown components and variables 
 with close matches).
 
 Running (``nfad sweep`` or :func:`run`): a ``distributed.LocalCluster`` of N worker
-processes with one thread each (default), or the Dask scheduler at an address. Each
-case writes its own CSV, metadata, metrics and ``<case>.row.json`` in ``out/<case>/``;
+processes with one thread each (default), or the Dask scheduler at an address. With
+more cases than workers, each worker first loads the sweep's FMUs once (a warm-up), so
+that its first case costs what its later ones cost. Each case writes its own CSV,
+metadata, metrics and ``<case>.row.json`` in ``out/<case>/``;
 the rows are gathered into ``out/<name>.table.csv`` (or ``.parquet``), with plots and
 ``out/<name>.sweep.json`` (what ran, where, how long). A failed case is a row with
 status "failed" and its error; the others go on. Ctrl-C stops the running cases at their
