@@ -92,7 +92,14 @@ class Cluster:
                                                 # no dashboard; its HTTP server on a free port
                                                 scheduler_kwargs={"dashboard": False,
                                                                   "dashboard_address": "127.0.0.1:0"},
-                                                silence_logs=logging.INFO if verbose else logging.CRITICAL)
+                                                silence_logs=logging.INFO if verbose else logging.CRITICAL,
+                                                # the nannies' config for every worker they start:
+                                                # without Dask's statistical profiler, which samples
+                                                # a worker's stack every 10 ms for the dashboard (off
+                                                # here); measured 0.32 against 0.18 s of worker CPU
+                                                # besides 3.7 s of cases (8 course_change cases of
+                                                # 300 s on 1 worker, 3 runs each, interleaved)
+                                                config={"distributed.worker.profile.enabled": False})
             finally:
                 if previous is not None:
                     signal.signal(signal.SIGINT, previous)

@@ -193,3 +193,17 @@ def test_an_out_folder_that_cannot_be_made_is_bad_input(tmp_path, fmus, capsys):
     blocker.write_text("")
     code = cli.main(["sweep", str(path), "--fmus", str(fmus), "--out", str(blocker / "x"), "-q", "--workers", "1"])
     assert code == cli.EXIT_BAD_INPUT and "Traceback" not in capsys.readouterr().err
+
+
+def _profiling() -> bool:
+    import dask
+    return dask.config.get("distributed.worker.profile.enabled")
+
+
+def test_the_local_cluster_workers_run_without_dasks_profiler_also_after_a_restart(cluster):
+    """Dask's statistical profiler (a stack sample every 10 ms, for a dashboard that is off)
+    costs the cases CPU: the sweep's workers run without it, restarted ones too."""
+    assert set(cluster.client.run(_profiling).values()) == {False}
+    cluster.client.restart()
+    assert set(cluster.client.run(_profiling).values()) == {False}
+    assert len(cluster.workers()) == 2
