@@ -108,6 +108,73 @@ def _round_trip(sim, n: int = 5000) -> float:
     return (time.thread_time() - start) / n
 
 
+def _breakdown(sc, fmus: Path, python: bool):
+    """The lines of the breakdown of one run on the compiled path (cosim/core/batch.py:
+    the FMI calls and the master's loop are one C loop, timed together) or on the Python
+    path (NFAD_PYTHON_STEPS=1: each FMI call and the master's Python timed apart)."""
+    import os
+
+    from cosim.core import instance, simulation
+    TOTALS.clear()
+    COUNTS.clear()
+    os.environ["NFAD_PYTHON_STEPS"] = "1" if python else "0"
+    try:
+        with tempfile.TemporaryDirectory() as out:
+            sim = simulation.Simulation(sc, fmus=fmus, out=out)
+            sim.initialize()
+            round_trip = _round_trip(sim)
+            models = _wrap_models()
+            if not models:
+                print("error: no model classes found to time (are these our FMUs?)", file=sys.stderr)
+                return None
+            inst = instance.Instance
+            coupling = sim.coupling
+            if python:
+                # the FMI calls the step plan makes: the coupling's read and write functions
+                # and every doStep, wrapped, then the plan made again with them
+                for table in (coupling._reads, coupling._writes):
+                    for name in table:
+                        table[name] = [_timed("fmi calls", f) for f in table[name]]
+                inst.do_step = _timed("fmi calls", inst.do_step)
+                sim._advance = sim._scheme(coupling, sim.system, sim.time_of)
+                sim._record = _timed("logging", sim._record)
+            else:
+                sim._record_row = _timed("logging", sim._record_row)
+            start = time.thread_time()
+            sim.run()
+            total = time.thread_time() - start
+            if python:
+                inst.do_step = vars(inst)["do_step"].__wrapped__
+            stepping = sim.stepping
+    finally:
+        os.environ.pop("NFAD_PYTHON_STEPS", None)
+    steps = sc.ticks
+    model = TOTALS["model compute"]
+    logging_ = TOTALS["logging"]
+    lines = [f"  stepping: {stepping}; timed models: {', '.join(models)}"]
+    if python:
+        fmi = TOTALS["fmi calls"] - model
+        parts = (("model compute", model), ("FMI calls (without the model)", fmi),
+                 ("logging (read + CSV row)", logging_), ("master bookkeeping", total - TOTALS["fmi calls"] - logging_))
+    else:
+        parts = (("model compute", model), ("FMI calls + master loop (C)", total - model - logging_),
+                 ("logging (CSV row)", logging_))
+    for label, value in parts + (("total", total),):
+        lines.append(f"    {label:32s} {value / steps * 1e6:7.1f} us/step  {100 * value / total:5.1f} %")
+    # single-rate: per step each component gets one doStep, one batched get per type it is
+    # observed in, one batched set per type it receives
+    calls = sum(1 + len(coupling._reads[c]) + len(coupling._writes[c]) for c in sim.instances)
+    if python:
+        lines.append(f"    FMI calls per step (doStep, batched fmi2Get*/fmi2Set*): {calls}; "
+                     f"{(TOTALS['fmi calls'] - model) / steps / calls * 1e6:.1f} us each on average without the "
+                     f"model (the timers add some)")
+    else:
+        lines.append(f"    FMI calls per step: {calls}, made from C")
+    lines.append(f"    least cost of one FMI call into a pythonfmu FMU (fmi2GetReal of one value, raw ctypes "
+                 f"call): {round_trip * 1e6:.2f} us")
+    return lines
+
+
 # --------------------------------------------------------------------------- per-call cost
 CALLS = ("fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2DoStep")
 # run in the FMU's interpreter after initialization: the models' advance and
@@ -423,7 +490,7 @@ def main(argv=None) -> int:
     parser.add_argument("--tree", type=Path, default=None,
                         help="the checkout whose master runs (default this one; with --overhead-only)")
     args = parser.parse_args(argv)
-    from cosim.core import instance, scenario, simulation
+    from cosim.core import scenario
 
     if args.measure:
         import json
@@ -439,47 +506,14 @@ def main(argv=None) -> int:
               f"model's advance and refresh_outputs a no-op), CPU time, least of 3 runs: "
               f"{overhead[True]:.1f} us/step with the 13 columns logged, {overhead[False]:.1f} us/step without")
         return 0
-    with tempfile.TemporaryDirectory() as out:
-        sim = simulation.Simulation(sc, fmus=args.fmus.resolve(), out=out)
-        sim.initialize()
-        round_trip = _round_trip(sim)
-        models = _wrap_models()
-        if not models:
-            print("error: no model classes found to time (are these our FMUs?)", file=sys.stderr)
-            return 2
-        # the FMI calls the step plan makes: the coupling's read and write functions and
-        # every doStep, wrapped, then the plan made again with them
-        coupling = sim.coupling
-        for table in (coupling._reads, coupling._writes):
-            for name in table:
-                table[name] = [_timed("fmi calls", f) for f in table[name]]
-        inst = instance.Instance
-        inst.do_step = _timed("fmi calls", inst.do_step)
-        sim._advance = sim._scheme(coupling, sim.system, sim.time_of)
-        sim._record = _timed("logging", sim._record)
-        start = time.thread_time()
-        sim.run()
-        total = time.thread_time() - start
-    steps = sc.ticks
-    model = TOTALS["model compute"]
-    fmi = TOTALS["fmi calls"] - model
-    logging_ = TOTALS["logging"]
-    master = total - TOTALS["fmi calls"] - logging_
-    print(f"course_change, {args.stop:g} s at 0.1 s ({steps} steps, 3 FMUs); {platform.machine()}, "
+    print(f"course_change, {args.stop:g} s at 0.1 s ({sc.ticks} steps, 3 FMUs); {platform.machine()}, "
           f"Python {platform.python_version()}, {date.today()}")
-    print(f"  timed models: {', '.join(models)}")
-    for label, value in (("model compute", model), ("FMI calls (without the model)", fmi),
-                         ("logging (read + CSV row)", logging_), ("master bookkeeping", master),
-                         ("total", total)):
-        print(f"  {label:32s} {value / steps * 1e6:7.1f} us/step  {100 * value / total:5.1f} %")
-    # single-rate: per step each component gets one doStep, one batched get per type it is
-    # observed in, one batched set per type it receives
-    calls = sum(1 + len(coupling._reads[c]) + len(coupling._writes[c]) for c in sim.instances)
-    print(f"  FMI calls per step (doStep, batched fmi2Get*/fmi2Set*): {calls}; "
-          f"{fmi / steps / calls * 1e6:.1f} us each on average without the model (the timers add some)")
-    print(f"  least cost of one FMI call into a pythonfmu FMU (fmi2GetReal of one value, raw C "
-          f"call): {round_trip * 1e6:.1f} us")
-    inst.do_step = vars(inst)["do_step"].__wrapped__
+    for python in (False, True):
+        report = _breakdown(sc, args.fmus.resolve(), python)
+        if report is None:
+            return 2
+        for line in report:
+            print(line)
     overhead = {log: _no_model_run(sc, args.fmus.resolve(), log) for log in (True, False)}
     print(f"  the master and the FMI path alone (every model's advance and refresh_outputs a no-op, no "
           f"timers), least of 3 runs: {overhead[True]:.1f} us/step with the 13 columns logged, "

@@ -88,7 +88,8 @@ class Batch:
             call, instance = self._ops[failed]
 
             def failure():
-                instance.time = failed_time
+                if call == "fmi2DoStep":  # as Instance.do_step: the time it was asked to step from
+                    instance.time = failed_time  # (a failed get or set: the instance's own time, as above)
                 instance.report_failure(call, status)  # raises FmuCallError
         return tick + done, recorded, failure
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+from pathlib import Path
 
 import pytest
 
@@ -197,3 +198,48 @@ def test_a_multi_threaded_container_of_our_fmus_runs_on_the_compiled_path_withou
     assert code == 0, err
     assert '"stepping": "compiled"' in (tmp_path / "out" / "one.metadata.json").read_text()
     assert len((tmp_path / "out" / "one.csv").read_text().splitlines()) == 502
+
+
+FAILING_CALLS = {  # LinearNomotoShip.c with fmi2GetReal / fmi2SetReal failing from $FAIL_AT s on
+    "fmi2GetReal": '    CHECK_STATE(c, "fmi2GetReal", MASK_fmi2Get);\n',
+    "fmi2SetReal": '    CHECK_STATE(c, "fmi2SetReal", MASK_fmi2SetInput);\n',
+}
+
+
+def failing_ship(call: str, out: Path) -> Path:
+    import shutil
+
+    from tests.thirdparty.build import build_c_fmu
+    source = REPO / "tests" / "thirdparty" / "linear_nomoto_ship"
+    folder = out / f"src_{call}"
+    shutil.copytree(source, folder)
+    code = (folder / "LinearNomotoShip.c").read_text()
+    anchor = FAILING_CALLS[call]
+    assert code.count(anchor) == 1
+    code = code.replace(anchor, anchor + '    { const char *e = getenv("FAIL_AT"); if (e && c->s.mode == MODE_STEP && '
+                        f'c->s.time >= atof(e) - 1e-9) {{ LOG_ERROR(c, "{call}: injected failure"); '
+                        'return fmi2Error; } }\n')
+    (folder / "LinearNomotoShip.c").write_text(code)
+    return build_c_fmu(folder, out / f"fmu_{call}")
+
+
+@pytest.mark.parametrize("call", sorted(FAILING_CALLS))
+@pytest.mark.parametrize("ship_step", [None, 0.5])
+def test_a_failing_get_or_set_inside_a_batch_stops_both_paths_alike(call, ship_step, fmus, c_fmus, tmp_path,
+                                                                    monkeypatch):
+    data = {
+        "name": "cship", "stop_time": 10.0, "step": 0.1, "order": ["ship", "pid"],
+        "components": {"ship": {"fmu": str(failing_ship(call, tmp_path))},
+                       "pid": {"fmu": str(c_fmus["PlainPidAutopilot"]),
+                               "parameters": {"kp": 1.0, "ki": 0.0, "kd": 0.0, "sample_period": 0.0}}},
+        "connections": [{"from": "ship.psi_meas_deg", "to": "pid.course_meas_deg"},
+                        {"from": "pid.rudder_cmd_deg", "to": "ship.delta_cmd_deg"}],
+        "events": [{"time": 0.0, "set": {"pid.course_ref_deg": 40.0}}],
+        "logging": {"variables": ["ship.psi_deg", "pid.rudder_cmd_deg", "pid.n_orders"]},
+    }
+    if ship_step is not None:
+        data["components"]["ship"]["step"] = ship_step
+    monkeypatch.setenv("FAIL_AT", "5.0")
+    compiled, python = both(build_scenario(data), fmus, tmp_path)
+    assert_same(compiled, python)
+    assert call in compiled[2] and compiled[0].metadata["status"] == "failed"
