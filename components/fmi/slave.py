@@ -453,7 +453,9 @@ class _SlaveMethods:
                 for name, value in before.items():
                     setattr(self.model, name, value)
                 raise
-            self._phase = state["phase"]
+            # the states module's own string (a deserialized state's is an equal copy): the
+            # shim's fast path recognizes stepComplete by identity (fmi_shim/README.md)
+            self._phase = states.STATES[states.STATES.index(state["phase"])]
             self._start_time = state["start_time"]
             self._stop_time = state["stop_time"]
             self._stop_limit = states.stop_limit(self._stop_time)

@@ -327,6 +327,11 @@ class Simulation:
         tick = self.tick
         if tick >= self._ticks:
             raise SimulationError(f"{self.scenario.name}: already at the stop time")
+        if not self.instances:
+            raise SimulationError(f"{self.scenario.name}: not initialized (call initialize() first)")
+        if self.metadata.get("status") != "running":  # its FMUs are closed; its metadata says how it ended
+            raise SimulationError(f"{self.scenario.name}: the run has ended ({self.metadata.get('status')} "
+                                  f"at t = {self.time:g} s); it cannot be stepped on")
         try:
             if tick in self._events:
                 self.coupling.apply(self._events.pop(tick))

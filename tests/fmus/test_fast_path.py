@@ -426,9 +426,9 @@ def test_inputs_of_a_model_without_refresh_outputs_are_set_in_C_as_the_glue_sets
     assert fast[-2][:2] == [-0.2, 0.05]
 
 
-def test_inputs_after_a_restored_serialized_state_take_the_glues_path_and_agree(built_fmus, logs, monkeypatch):
-    # the restored phase is a string read from JSON, not states.STEP_COMPLETE: the shim's
-    # identity test fails and the glue decides, with the same result
+def test_inputs_after_a_restored_serialized_state_agree_on_both_paths(built_fmus, logs, monkeypatch):
+    # the restored phase is read from JSON and mapped back to states.STEP_COMPLETE itself
+    # (the shim's fast path tests it by identity): same statuses and values as the glue's path
     def run():
         ship = _stepped(built_fmus)
         state = ship.slave.getFMUstate()

@@ -156,22 +156,30 @@ def test_a_progress_callback_that_interrupts_keeps_the_rows_of_the_finished_batc
     assert len(rows) == sim.tick + 1 and 100 <= sim.tick <= 100 + batch.BATCH
 
 
-def test_stepping_a_closed_run_is_refused_not_made(fmus, tmp_path):
+def test_stepping_a_closed_run_is_refused_in_words_and_its_metadata_kept(fmus, tmp_path):
     sim = simulation.Simulation(build_scenario(ship_alone_dict(20.0)), fmus=fmus, out=tmp_path)
     sim.initialize()
     sim.step()
     sim.close()  # the FMUs are freed: a compiled call into them would be a call into freed memory
-    with pytest.raises(SimulationError, match="refused: the instance is closed"):
+    with pytest.raises(SimulationError, match=r"the run has ended \(stopped at t = 0.1 s\)"):
         sim.step()
+    assert sim.metadata["status"] == "stopped"  # not rewritten as failed
 
 
-def test_stepping_on_after_a_failed_step_is_refused_as_fmi_requires(fmus, tmp_path):
+def test_stepping_on_after_a_failed_step_is_refused_and_no_fmu_is_called(fmus, tmp_path):
     data = ship_alone_dict(20.0)
     data["components"]["ship"]["parameters"] = {"fault_time": 1.0, "fault_kind": "error"}
     sim = simulation.Simulation(build_scenario(data), fmus=fmus, out=tmp_path)
     with pytest.raises(SimulationError, match="fmi2DoStep"):
         sim.run()
-    with pytest.raises(SimulationError, match="refused"):
+    with pytest.raises(SimulationError, match=r"the run has ended \(failed at t = 1 s\)"):
+        sim.step()
+    assert sim.metadata["status"] == "failed"
+
+
+def test_stepping_before_initialization_is_refused_in_words(fmus, tmp_path):
+    sim = simulation.Simulation(build_scenario(ship_alone_dict(20.0)), fmus=fmus, out=tmp_path)
+    with pytest.raises(SimulationError, match=r"not initialized \(call initialize\(\) first\)"):
         sim.step()
 
 
