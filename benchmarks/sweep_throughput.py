@@ -11,8 +11,9 @@ What is timed, per run (wall clock, this process):
   LocalCluster started, the warm-ups, every case, the table);
 - command -> exit: to the end of the process (the plots drawn, the cluster closed);
 - from the sweep's summary JSON (``timings``): start-up (the LocalCluster and its
-  workers ready, the worker plugin's imports done), cases (first submission to the last
-  row, the warm-ups included), plots, close (the workers shut down; it overlaps the
+  workers ready, the worker plugin's imports done), warm-up (every worker loads the
+  sweep's FMUs once, all at the same time, before the first case), cases (first case
+  submitted to the last row), plots, close (the workers shut down; it overlaps the
   table and the plots);
 - CPU: the whole command (its process and the worker processes it reaped), the
   coordinator process alone (``timings.coordinator_cpu_s``: this is what is serial),
@@ -136,10 +137,10 @@ def command(path: Path, fmus: Path, out: Path, workers: int, isolation: str, plo
     warm = [w for w in t.get("warm_up") or [] if w.get("warmed")]
     # what the workers spent on no case nor warm-up while the cases ran (submission and
     # result round trips, the scheduler), per case
-    busy = sum(float(r["wall_time_s"]) for r in rows) + sum(w["wall_time_s"] for w in t.get("warm_up") or [])
+    busy = sum(float(r["wall_time_s"]) for r in rows)
     idle = (workers * t["cases_s"] - busy) / len(rows)
     return {"workers": workers, "to_table": to_table, "to_exit": to_exit, "cpu": children_cpu() - cpu0,
-            "start": t["cluster_start_s"], "cases": t["cases_s"], "plots": t.get("plots_s", 0.0),
+            "start": t["cluster_start_s"], "warm": t.get("warm_up_s", 0.0), "cases": t["cases_s"], "plots": t.get("plots_s", 0.0),
             "close": t.get("close_s", 0.0), "coordinator_cpu": t.get("coordinator_cpu_s", float("nan")),
             "case_cpu": sum(_number(r.get("cpu_time_s")) for r in rows), "firsts": firsts, "later": later,
             "warm_wall": [w["wall_time_s"] for w in warm], "idle": idle, "warm_cpu": [w["cpu_time_s"] for w in warm],
@@ -218,7 +219,8 @@ def main(argv=None) -> int:
                 rs = runs[side, workers]
                 print(f"  {workers} worker{'s' if workers > 1 else ' '}: command->table "
                       f"{ms([r['to_table'] for r in rs])}, ->exit {ms([r['to_exit'] for r in rs])}, start-up "
-                      f"{ms([r['start'] for r in rs])}, cases {ms([r['cases'] for r in rs])}; CPU command "
+                      f"{ms([r['start'] for r in rs])}, warm-up phase {ms([r['warm'] for r in rs])}, cases "
+                      f"{ms([r['cases'] for r in rs])}; CPU command "
                       f"{ms([r['cpu'] for r in rs])}, coordinator {ms([r['coordinator_cpu'] for r in rs])}; "
                       f"workers idle per case {ms([r['idle'] for r in rs], digits=3)}")
                 firsts = [x for r in rs for x in r["firsts"]]
@@ -230,7 +232,7 @@ def main(argv=None) -> int:
                       f"{ms([c for r in rs for c in r['warm_cpu']])}")
             print("  speedup 2 workers / 1 worker (per-repeat ratios, mean +- sd [min]):")
             for key, what in (("to_table", "command -> table"), ("to_exit", "command -> exit"),
-                              ("cases", "cases alone (first submission to last row)")):
+                              ("cases", "cases alone (warm workers: first case to last row)")):
                 ratios = [a[key] / b[key] for a, b in zip(runs[side, 1], runs[side, 2])]
                 print(f"    {what:45s} {ms(ratios)}")
             if not args.no_serial:

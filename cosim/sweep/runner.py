@@ -211,9 +211,14 @@ def run(sweep: Sweep, fmus=None, out=None, *, workers: Optional[int] = None, sch
                   f"failed (start the scheduler with DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES=0)",
                   file=sys.stderr)
         bar = _bar(len(specs), sweep.name, progress)
+        tw = time.perf_counter()
+        try:
+            timings["warm_up"] = _warm_up(cluster, specs, isolation)
+        finally:
+            timings["warm_up_s"] = time.perf_counter() - tw  # every worker warmed at once
         t1, cpu1 = time.perf_counter(), time.process_time()
         try:
-            timings["warm_up"] = _execute(cluster, specs, rows, isolation, bar, timings["started"])
+            _execute(cluster, specs, rows, isolation, bar, timings["started"])
         finally:
             timings["cases_s"] = time.perf_counter() - t1  # first submission to last row
             timings["cases_coordinator_cpu_s"] = time.process_time() - cpu1
@@ -305,17 +310,11 @@ def _bar(total: int, name: str, progress: bool):
 
 def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, since: float) -> list:
     """Submit the cases one per worker (a new one whenever one completes) and gather
-    the rows as they complete; return what the warm-ups did.
+    the rows as they complete.
 
     One case in flight per worker process: a worker that dies (an FMU crash) takes only
     the case it was running with it. A case whose worker died before the case had
-    started (no metadata written since the sweep began) is submitted once more.
-
-    In worker isolation, with more cases than workers, each worker first loads the
-    sweep's FMUs once (:func:`cosim.sweep.case.warm_up`, once per worker process and set
-    of FMU files): so the first case of a worker costs what the later ones cost, and the
-    table's case times compare. A warm-up that fails or kills its worker is ignored (the cases
-    report their own errors)."""
+    started (no metadata written since the sweep began) is submitted once more."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
@@ -331,11 +330,9 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
     token = uuid.uuid4().hex[:8]
     queue = list(reversed(specs))
     live: dict = {}
-    warming: dict = {}
-    warmed: list = []
     attempts: dict = {}
     completed = as_completed()
-    cluster.live, cluster.warming = live, warming
+    cluster.live = live
     resources = {RESOURCE: 1} if restricted else None
 
     def submit() -> None:
@@ -348,28 +345,10 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
         live[future.key] = (future, spec)
         completed.add(future)
 
-    if isolation == "worker" and len(specs) > slots:
-        # one warm-up per worker, on that worker if it is still there (with no more cases
-        # than workers, no worker runs a later case: nothing to even out)
-        for address in workers:
-            future = cluster.client.submit(sweep_case.warm_up, specs[0], key=f"nfad-warm-{token}-{address}",
-                                           pure=False, retries=0, resources=resources, workers=[address],
-                                           allow_other_workers=True)
-            warming[future.key] = future
-            completed.add(future)
-    for _ in range(slots - len(warming)):
+    for _ in range(slots):
         submit()
     failed = 0
     for future in completed:
-        if future.key in warming:
-            del warming[future.key]
-            submit()
-            try:
-                warmed.append(future.result())
-            except Exception as error:  # noqa: BLE001 - KilledWorker too: the cases will tell
-                warmed.append({"warmed": False, "error": f"{type(error).__name__}: {error}"})
-            future.release()
-            continue
         _, spec = live.pop(future.key)
         ahead = future.status == "finished"
         if ahead:
@@ -394,6 +373,52 @@ def _execute(cluster: Cluster, specs: list, rows: list, isolation: str, bar, sin
             bar.set_postfix(failed=failed, refresh=False)
         if not ahead:
             submit()
+
+
+def _warm_up(cluster: Cluster, specs: list, isolation: str) -> list:
+    """In worker isolation, with more cases than workers, every worker first loads the
+    sweep's FMUs once (:func:`cosim.sweep.case.warm_up`, once per worker process and set
+    of FMU files), all at the same time, before the first case is submitted: the first
+    case of a worker then costs what the later ones cost (the imports of the FMUs'
+    Python, the first instantiation), the table's case times compare, and no worker
+    waits on another's warm-up. A warm-up that fails or kills its worker is ignored (the
+    cases report their own errors). Returns what the warm-ups did. (With no more cases
+    than workers no worker runs a later case: nothing to even out, no warm-up.)"""
+    from distributed import wait
+
+    from . import case as sweep_case
+    workers = cluster.workers()
+    if isolation != "worker" or len(specs) <= max(1, len(workers)):
+        return []
+    restricted = bool(workers) and all(w.get("resources", {}).get(RESOURCE, 0) >= 1 for w in workers.values())
+    token = uuid.uuid4().hex[:8]
+    # on that worker while it is there (if it died, another one: a second warm-up in one
+    # process loads nothing again)
+    warming = {address: cluster.client.submit(sweep_case.warm_up, specs[0], key=f"nfad-warm-{token}-{address}",
+                                              pure=False, retries=0, workers=[address], allow_other_workers=True,
+                                              resources={RESOURCE: 1} if restricted else None)
+               for address in workers}
+    try:
+        # a hanging FMU: waited for as long as a case may run, then the cases go on
+        wait(list(warming.values()), timeout=specs[0].get("timeout"))
+    except TimeoutError:
+        pass
+    except BaseException:  # Ctrl-C: no warm-up left behind
+        for future in warming.values():
+            future.cancel()
+        raise
+    warmed = []
+    for future in warming.values():
+        if future.done():
+            try:
+                warmed.append(future.result())
+            except Exception as error:  # noqa: BLE001 - KilledWorker too: the cases will tell
+                warmed.append({"warmed": False, "error": f"{type(error).__name__}: {error}"})
+        else:
+            future.cancel()
+            warmed.append({"warmed": False, "error": f"not done within the case time limit of "
+                                                     f"{specs[0].get('timeout'):g} s"})
+        future.release()
     return warmed
 
 
@@ -411,11 +436,6 @@ def _drain(cluster: Cluster, rows: list, grace: float) -> None:
     """After Ctrl-C: the running cases see the stop file and end 'interrupted' within
     about a second; wait for them (``grace`` s at most; a second Ctrl-C stops waiting)."""
     from distributed import wait
-    for future in list(getattr(cluster, "warming", {}).values()):
-        try:
-            future.cancel()
-        except Exception:  # noqa: BLE001
-            pass
     live = getattr(cluster, "live", {})
     futures = [f for f, _ in live.values()]
     try:
