@@ -317,8 +317,8 @@ typedef struct {
     PyObj *slave, *model, *step_complete; /* what the checks in C read (Port) */
     FastSlot slots[FAST_KINDS][FAST_SLOTS];
     int next[FAST_KINDS];
-    int stepped;           /* a fast fmi2DoStep happened since instantiate/reset */
-    double last_ok_end;    /* fmi2LastSuccessfulTime as the fast steps left it */
+    int stepped;           /* an fmi2DoStep succeeded or was discarded since instantiate/reset */
+    double last_ok_end;    /* fmi2LastSuccessfulTime as those steps left it */
 } FastState;
 
 /* ------------------------------------------------------------------------- */
@@ -1880,6 +1880,26 @@ static FastSlot *fast_lookup(ShimInstance *s, int kind, const fmi2ValueReference
     return chosen;
 }
 
+/* value[i] = item as fmi2Real (kind FAST_GET_REAL) or fmi2Integer (in range): 1 if it
+ * is one (item NULL or not a number: 0, a Python error may be set) */
+static int fast_store(int kind, PyObj *item, void *value, size_t i)
+{
+    if (item == NULL)
+        return 0;
+    if (kind == FAST_GET_REAL) {
+        double x = P.Float_AsDouble(item);
+        if (x == -1.0 && P.Err_Occurred() != NULL)
+            return 0;
+        ((fmi2Real *)value)[i] = x;
+        return 1;
+    }
+    long x = P.Long_AsLong(item);
+    if ((x == -1 && P.Err_Occurred() != NULL) || x < INT32_MIN || x > INT32_MAX)
+        return 0;
+    ((fmi2Integer *)value)[i] = (fmi2Integer)x;
+    return 1;
+}
+
 /* Values read in C (Port.outputs) while the slave's phase is the stepComplete
  * constant, where the glue's reader (fast.py, Port.reader) reads them as they are:
  * 1, or 0 (the host's array maybe partly written, which the next answer overwrites) for the slot's
@@ -1895,21 +1915,7 @@ static int fast_get_values(ShimInstance *s, int kind, const FastSlot *slot, void
     fast_decref(phase);
     for (i = 0; ok && i < slot->nvr; i++) {
         item = P.Object_GetAttr(s->fast.model, slot->names[i]);
-        if (item == NULL) {
-            ok = 0;
-        } else if (kind == FAST_GET_REAL) {
-            double x = P.Float_AsDouble(item);
-            if (x == -1.0 && P.Err_Occurred() != NULL)
-                ok = 0;
-            else
-                ((fmi2Real *)value)[i] = x;
-        } else {
-            long x = P.Long_AsLong(item);
-            if ((x == -1 && P.Err_Occurred() != NULL) || x < INT32_MIN || x > INT32_MAX)
-                ok = 0;
-            else
-                ((fmi2Integer *)value)[i] = (fmi2Integer)x;
-        }
+        ok = fast_store(kind, item, value, i);
         fast_decref(item);
     }
     if (!ok)
@@ -1941,21 +1947,7 @@ static int fast_get(ShimInstance *s, int kind, const fmi2ValueReference vr[], si
     } else {
         for (i = 0; ok && i < nvr; i++) {
             PyObj *item = nvr == 1 ? r : P.Tuple_GetItem(r, (shim_ssize_t)i); /* borrowed */
-            if (item == NULL) {
-                ok = 0;
-            } else if (kind == FAST_GET_REAL) {
-                double x = P.Float_AsDouble(item);
-                if (x == -1.0 && P.Err_Occurred() != NULL)
-                    ok = 0;
-                else
-                    ((fmi2Real *)value)[i] = x;
-            } else {
-                long x = P.Long_AsLong(item);
-                if ((x == -1 && P.Err_Occurred() != NULL) || x < INT32_MIN || x > INT32_MAX)
-                    ok = 0;
-                else
-                    ((fmi2Integer *)value)[i] = (fmi2Integer)x;
-            }
+            ok = fast_store(kind, item, value, i);
         }
     }
     fast_decref(r);
@@ -2172,10 +2164,6 @@ static int fast_step(ShimInstance *s, double t, double h, fmi2Status *status)
             fast_decref(r);
             fast_decref(args);
         }
-    }
-    if (answered && *status != fmi2Fatal) {
-        s->fast.stepped = 1;
-        s->fast.last_ok_end = *status == fmi2OK ? t + h : t;
     }
     P.Err_Clear();
     if (answered)
@@ -2660,9 +2648,21 @@ SHIM_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunication
     if (s == NULL)
         return fmi2Error;
     if (fast_step(s, currentCommunicationPoint, communicationStepSize, &st))
-        return end_call(s, st, "fmi2DoStep");
-    return end_call(s, g_inner.DoStep(s->inner, currentCommunicationPoint, communicationStepSize,
-                                      noSetFMUStatePriorToCurrentPoint), "fmi2DoStep");
+        st = end_call(s, st, "fmi2DoStep");
+    else
+        st = end_call(s, g_inner.DoStep(s->inner, currentCommunicationPoint, communicationStepSize,
+                                        noSetFMUStatePriorToCurrentPoint), "fmi2DoStep");
+    /* fmi2LastSuccessfulTime from the status the host gets (the glue refuses a step by
+     * logging an error, which end_call turns into fmi2Error: pythonfmu, which records it
+     * from do_step's return, would take a refused step for a successful one): the end of
+     * a step that succeeded, the start of a discarded one; a refused or failed step
+     * (fmi2Error) leaves it where it was */
+    if (st <= fmi2Warning || st == fmi2Discard) {
+        s->fast.stepped = 1;
+        s->fast.last_ok_end = st == fmi2Discard ? currentCommunicationPoint
+                                                : currentCommunicationPoint + communicationStepSize;
+    }
+    return st;
 #else
     FORWARD(DoStep, c, currentCommunicationPoint, communicationStepSize,
             noSetFMUStatePriorToCurrentPoint);
@@ -2696,12 +2696,13 @@ static fmi2Status fast_status(ShimInstance *s, int inquiry, fmi2StatusKind k, vo
                            end_call(s, g_inner.fn(s->inner, k, value), "fmi2" #fn));     \
     }
 
-/* After fast fmi2DoStep calls pythonfmu's C++ layer never saw a step: the two
- * inquiries it answers from its own record of the steps are answered here, from
- * the fast steps.  fmi2LastSuccessfulTime: the end of the last step that
- * succeeded (the start of a discarded one); fmi2Terminated: false (a discarded
- * step is not a request to end the simulation; pythonfmu latched it to true for
- * the instance's life, fmi2Reset included). */
+/* The two inquiries pythonfmu's C++ layer answers from its own record of the steps
+ * (which never sees a fast step, and takes a step the glue refused for a successful
+ * one) are answered here from the shim's record (fmi2DoStep, both paths).
+ * fmi2LastSuccessfulTime: the end of the last step that succeeded (the start of a
+ * discarded one); fmi2Terminated: false (a discarded step is not a request to end
+ * the simulation; pythonfmu latched it to true for the instance's life, fmi2Reset
+ * included). */
 static fmi2Status fast_status(ShimInstance *s, int inquiry, fmi2StatusKind k, void *value,
                               fmi2Status st)
 {

@@ -614,3 +614,24 @@ def test_a_value_that_is_not_a_number_is_left_to_the_glue_which_logs_the_error(b
     assert fast == slow == [3, True] and fast_said == slow_said
     assert fast_said[0][1].startswith("twin: getReal failed:\nTraceback")
     assert fast_said[0][1].endswith("ValueError: could not convert string to float: 'north'\n")
+
+
+def test_a_refused_step_leaves_the_last_successful_time_at_the_last_step_that_succeeded(built_fmus, logs,
+                                                                                        monkeypatch):
+    # the glue refuses a step from another time than the FMU's by logging an error (fmi2Error,
+    # the instance goes on from its own time); pythonfmu records fmi2LastSuccessfulTime from
+    # do_step's return, which took the refused step for a successful one (0.6 s here)
+    def run():
+        ship = _stepped(built_fmus)  # steps to 0.2 s
+        seen = [host.status_of(ship.slave.doStep, 0.5, 0.1)]
+        when = ctypes.c_double(-1.0)
+        seen.append(ship.slave._functions["fmi2GetRealStatus"](ship.slave.component, 2, ctypes.byref(when)))
+        seen.append(when.value)
+        seen.append(host.status_of(ship.slave.doStep, 0.2, 0.1))
+        seen.append(ship.slave._functions["fmi2GetRealStatus"](ship.slave.component, 2, ctypes.byref(when)))
+        seen.append(when.value)
+        ship.close()
+        return seen
+    (fast, fast_said), (slow, slow_said) = _twins(monkeypatch, logs, run)
+    assert fast == slow and fast_said == slow_said
+    assert fast == [3, 0, pytest.approx(0.2), 0, 0, pytest.approx(0.3)]
