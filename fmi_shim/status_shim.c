@@ -1880,6 +1880,18 @@ static FastSlot *fast_lookup(ShimInstance *s, int kind, const fmi2ValueReference
     return chosen;
 }
 
+/* 1 if the slave's phase is stepComplete (the states module's object itself), else 0
+ * with no Python error left set */
+static int fast_step_complete(ShimInstance *s)
+{
+    PyObj *phase = P.Object_GetAttr(s->fast.slave, N.phase);
+    int ok = phase != NULL && phase == s->fast.step_complete;
+    fast_decref(phase);
+    if (!ok)
+        P.Err_Clear();
+    return ok;
+}
+
 /* value[i] = item as fmi2Real (kind FAST_GET_REAL) or fmi2Integer (in range): 1 if it
  * is one (item NULL or not a number: 0, a Python error may be set) */
 static int fast_store(int kind, PyObj *item, void *value, size_t i)
@@ -1907,12 +1919,9 @@ static int fast_store(int kind, PyObj *item, void *value, size_t i)
  * or is not a number (then the reader's value fails too and pythonfmu's path answers). */
 static int fast_get_values(ShimInstance *s, int kind, const FastSlot *slot, void *value)
 {
-    PyObj *phase, *item;
+    PyObj *item;
     size_t i;
-    int ok;
-    phase = P.Object_GetAttr(s->fast.slave, N.phase);
-    ok = phase != NULL && phase == s->fast.step_complete;
-    fast_decref(phase);
+    int ok = fast_step_complete(s);
     for (i = 0; ok && i < slot->nvr; i++) {
         item = P.Object_GetAttr(s->fast.model, slot->names[i]);
         ok = fast_store(kind, item, value, i);
@@ -1970,16 +1979,11 @@ static int fast_get(ShimInstance *s, int kind, const fmi2ValueReference vr[], si
 static int fast_set_inputs(ShimInstance *s, int kind, const FastSlot *slot, const void *value,
                            const char *name, fmi2Status *status)
 {
-    PyObj *phase, *v, *refresh, *r, *error, *what;
+    PyObj *v, *refresh, *r, *error, *what;
     size_t i;
     int ok;
-    phase = P.Object_GetAttr(s->fast.slave, N.phase);
-    ok = phase != NULL && phase == s->fast.step_complete;
-    fast_decref(phase);
-    if (!ok) {
-        P.Err_Clear();
+    if (!fast_step_complete(s))
         return 0;
-    }
     for (i = 0; i < slot->nvr; i++) {
         double x = kind == FAST_SET_REAL ? ((const fmi2Real *)value)[i]
                                          : (double)((const fmi2Integer *)value)[i];
@@ -2087,18 +2091,13 @@ static int fast_set(ShimInstance *s, int kind, const fmi2ValueReference vr[], si
  * call: nothing is cached here that Python could change. */
 static int fast_quick_step(ShimInstance *s, double t, double h, fmi2Status *status)
 {
-    PyObj *phase, *pt, *ph, *r, *end, *error;
+    PyObj *pt, *ph, *r, *end, *error;
     double checked, now, limit, fault;
     int ok;
     if (!(h > 0.0 && h < INFINITY && t > -INFINITY && t < INFINITY))
         return 0;
-    phase = P.Object_GetAttr(s->fast.slave, N.phase);
-    ok = phase != NULL && phase == s->fast.step_complete;
-    fast_decref(phase);
-    if (!ok) {
-        P.Err_Clear();
+    if (!fast_step_complete(s))
         return 0;
-    }
     if (!fast_float(s->fast.slave, N.checked_step, &checked) || checked != h)
         return 0;
     /* the same expressions as do_step's, in the same order: the same doubles */
