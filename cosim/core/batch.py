@@ -48,19 +48,16 @@ def _address(obj) -> int:
 
 
 class Batch:
-    """A run's base steps in compiled code. ``run(tick, n)`` advances up to ``n`` base
-    steps from ``tick`` and returns the new tick; rows go to ``record(tick, values)``;
-    an FMI call's failure is raised as the Python path raises it (``FmuCallError`` of
-    the Instance that made the call, at the time of that step)."""
+    """A run's base steps in compiled code (``run``); an FMI call's failure is raised as
+    the Python path raises it (``FmuCallError`` of the Instance that made the call)."""
 
-    def __init__(self, plan, ops: list, instances: list, columns: list, rows, row_ticks, keep):
-        self._plan = plan
+    def __init__(self, plan, ops: list, instances: list, columns: list, rows, row_ticks):
+        self._plan = plan  # it keeps alive every array whose address it holds
         self._ops = ops  # (call name, Instance) per operation, for errors
         self._instances = instances
         self._n_columns = len(columns)
         self._integer_columns = [i for i, (_, store) in enumerate(columns) if store]
         self._rows, self._row_ticks = rows, row_ticks
-        self._keep = keep
 
     def ready(self) -> bool:
         """Every instance stepping: otherwise (an instance that failed, a closed run) the
@@ -154,10 +151,11 @@ def build(sim, schedule: list) -> Batch:
     sc = sim.scenario
     times = (float(sc.start_time), float(sc.step), float(sc.stop_time), int(system.ticks),
              int(sc.logging.decimation), len(names))
+    # the coupling owns the stores and, through its read and write functions, the value
+    # references and buffers the operations point at
     plan = _native.Plan(ops, gathers, terms, columns, stores, (ctypes.addressof(rows), ctypes.addressof(row_ticks),
-                                                              BATCH), times, (rows, row_ticks, coupling.stores))
-    return Batch(plan, errors, [coupling.instances[name] for name in names], columns, rows, row_ticks,
-                 (ops, coupling))
+                                                              BATCH), times, (rows, row_ticks, coupling))
+    return Batch(plan, errors, [coupling.instances[name] for name in names], columns, rows, row_ticks)
 
 
 def _gather(index, convert, terms: list) -> tuple:
